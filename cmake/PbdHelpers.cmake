@@ -1,0 +1,20 @@
+# pbd_export(target...): the target becomes part of the exported package (pbd::<export name>).
+function(pbd_export)
+  set_property(GLOBAL APPEND PROPERTY PBD_EXPORTED_TARGETS ${ARGN})
+endfunction()
+
+# pbd_add_gtest(NAME SOURCES... [LIBS libs...] [LABELS labels...] [PROPERTIES k v ...])
+# One GoogleTest executable, registered with CTest test by test.
+function(pbd_add_gtest name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS;PROPERTIES" ${ARGN})
+  add_executable(${name} ${T_SOURCES} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main pbd::warnings)
+  set(_props "")
+  if(T_LABELS)
+    list(APPEND _props LABELS "${T_LABELS}")
+  endif()
+  if(T_PROPERTIES)
+    list(APPEND _props ${T_PROPERTIES})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${_props})
+endfunction()

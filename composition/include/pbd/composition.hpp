@@ -1,0 +1,87 @@
+// pbd — the composition model: which components run in which process on which machine, with which
+// parameters, remaps and QoS. Loaded from YAML (config/compositions/*.yaml) and validated as a whole
+// before anything starts; every error names file, line and key.
+#pragma once
+
+#include <pbd/component.hpp>
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace pbd {
+
+/// Where something was written: for error messages "FILE:LINE: key `K`".
+struct SourceRef {
+  std::string file;   ///< path as given (or "<embedded:NAME>")
+  int line = 0;       ///< 1-based
+  int column = 0;     ///< 1-based
+  std::string key;    ///< dotted path: processes[1].components[0].params.rate_hz
+  std::string str() const;   ///< "FILE:LINE:COL: key `KEY`"
+};
+
+enum class DiscoveryMode {
+  Multicast,      ///< SPDP over multicast (default)
+  Unicast,        ///< no multicast: initial peers are the machines' addresses
+  Server          ///< a Fast DDS discovery server, started by the launcher on `server_machine`
+};
+
+struct DdsSpec {
+  int domain = 0;                       ///< DDS domain id, 0..232
+  DiscoveryMode discovery = DiscoveryMode::Multicast;
+  std::string server_machine;           ///< Server mode: machine that runs the discovery server
+  int server_port = 11811;              ///< Server mode: UDP port of the server
+  std::string qos_file;                 ///< Fast DDS XML profiles file (resolved path), may be empty
+  double lease_announcement_s = 0.5;    ///< participant announcement period (fast discovery)
+  SourceRef where;
+};
+
+struct MachineSpec {
+  std::string name;
+  std::string address;                  ///< IPv4 address the machine's processes use
+  SourceRef where;
+};
+
+struct RestartPolicy {
+  enum class When { Never, OnFailure, Always };
+  When when = When::OnFailure;
+  int max_restarts = 5;                 ///< within `window_s`; then the process is given up (failure)
+  double window_s = 60.0;
+  double backoff_initial_s = 0.2;       ///< first restart delay, doubled each time up to backoff_max_s
+  double backoff_max_s = 5.0;
+};
+
+struct ComponentInstance {
+  std::string type;                     ///< registered component type
+  std::string name;                     ///< unique in the composition (default: the type)
+  std::map<std::string, ParamValue> params;         ///< every declared parameter, defaults filled in
+  std::map<std::string, std::string> remaps;        ///< port name or logical topic → topic
+  std::map<std::string, std::string> qos_profiles;  ///< port name → profile name in the QoS XML file
+  SourceRef where;
+  std::map<std::string, SourceRef> param_where;     ///< where each explicitly given parameter was written
+
+  /// The topic a port of this instance uses after remapping (port name first, then the logical topic).
+  std::string topic_of(const PortInfo& port) const;
+};
+
+struct ProcessSpec {
+  std::string name;                     ///< unique in the composition
+  std::string machine;                  ///< a key of Composition::machines
+  RestartPolicy restart;
+  std::vector<ComponentInstance> components;
+  SourceRef where;
+};
+
+struct Composition {
+  std::string name;
+  std::string file;                     ///< the file it was loaded from
+  DdsSpec dds;
+  std::vector<std::string> plugins;     ///< resolved plugin paths (relative to the file's folder)
+  std::vector<MachineSpec> machines;
+  std::vector<ProcessSpec> processes;
+
+  const MachineSpec* machine(const std::string& name) const;
+  const ProcessSpec* process(const std::string& name) const;
+};
+
+}  // namespace pbd

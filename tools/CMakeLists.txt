@@ -1,0 +1,23 @@
+# The `pbd` command line: tools/pbd/main.cpp, the learning subcommands (pbd/learn/, need only pbd::seds) and
+# the framework subcommands (pbd/framework/, need the runtime). One cmd_<name>.cpp per subcommand.
+file(GLOB PBD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pbd/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/pbd/learn/*.cpp)
+add_executable(pbd ${PBD_CLI_SOURCES})
+target_include_directories(pbd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pbd)
+target_link_libraries(pbd PRIVATE pbd::seds yaml-cpp pbd::warnings)
+if(PBD_WITH_FRAMEWORK)
+  file(GLOB PBD_CLI_FRAMEWORK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pbd/framework/*.cpp)
+  target_sources(pbd PRIVATE ${PBD_CLI_FRAMEWORK_SOURCES})
+  foreach(_lib pbd::runtime pbd::components_builtin)
+    if(TARGET ${_lib})
+      target_link_libraries(pbd PRIVATE ${_lib})
+    endif()
+  endforeach()
+endif()
+
+# Further tools (simulators, benchmarks) live in their own folders with their own CMakeLists.txt.
+file(GLOB _pbd_tool_dirs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
+list(SORT _pbd_tool_dirs)
+foreach(_f ${_pbd_tool_dirs})
+  get_filename_component(_d ${_f} DIRECTORY)
+  add_subdirectory(${_d})
+endforeach()
