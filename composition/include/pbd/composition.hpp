@@ -33,23 +33,25 @@ struct DdsSpec {
   int server_port = 11811;              ///< Server mode: UDP port of the server
   std::string qos_file;                 ///< Fast DDS XML profiles file (resolved path), may be empty
   double lease_announcement_s = 0.5;    ///< participant announcement period (fast discovery)
-  SourceRef where;
+  SourceRef where;                      ///< where `dds:` was written
 };
 
 struct MachineSpec {
-  std::string name;
+  std::string name;                     ///< key in `machines:`
   std::string address;                  ///< IPv4 address the machine's processes use
-  SourceRef where;
+  SourceRef where;                      ///< where the machine was declared
 };
 
 struct RestartPolicy {
   enum class When { Never, OnFailure, Always };
-  When when = When::OnFailure;
+  When when = When::OnFailure;          ///< never; on a non-zero exit or a signal; after any exit
   int max_restarts = 5;                 ///< within `window_s`; then the process is given up (failure)
-  double window_s = 60.0;
+  double window_s = 60.0;               ///< sliding window in which restarts are counted [s]
   double backoff_initial_s = 0.2;       ///< first restart delay, doubled each time up to backoff_max_s
-  double backoff_max_s = 5.0;
+  double backoff_max_s = 5.0;           ///< upper bound of the restart delay [s]
 };
+const char* to_string(RestartPolicy::When w);   ///< "never", "on-failure", "always"
+const char* to_string(DiscoveryMode m);         ///< "multicast", "unicast", "server"
 
 struct ComponentInstance {
   std::string type;                     ///< registered component type
@@ -57,7 +59,7 @@ struct ComponentInstance {
   std::map<std::string, ParamValue> params;         ///< every declared parameter, defaults filled in
   std::map<std::string, std::string> remaps;        ///< port name or logical topic → topic
   std::map<std::string, std::string> qos_profiles;  ///< port name → profile name in the QoS XML file
-  SourceRef where;
+  SourceRef where;                                  ///< where the instance was declared
   std::map<std::string, SourceRef> param_where;     ///< where each explicitly given parameter was written
 
   /// The topic a port of this instance uses after remapping (port name first, then the logical topic).
@@ -67,21 +69,24 @@ struct ComponentInstance {
 struct ProcessSpec {
   std::string name;                     ///< unique in the composition
   std::string machine;                  ///< a key of Composition::machines
-  RestartPolicy restart;
-  std::vector<ComponentInstance> components;
-  SourceRef where;
+  RestartPolicy restart;                ///< what the launcher does when the process exits
+  std::vector<ComponentInstance> components;   ///< hosted on one DomainParticipant, in start order
+  SourceRef where;                      ///< where the process was declared
 };
 
 struct Composition {
-  std::string name;
+  std::string name;                     ///< `name:` (default: the file's stem)
   std::string file;                     ///< the file it was loaded from
-  DdsSpec dds;
+  DdsSpec dds;                          ///< domain, discovery, QoS
   std::vector<std::string> plugins;     ///< resolved plugin paths (relative to the file's folder)
-  std::vector<MachineSpec> machines;
-  std::vector<ProcessSpec> processes;
+  std::vector<MachineSpec> machines;    ///< in file order; implicit `localhost` (127.0.0.1) when absent
+  std::vector<ProcessSpec> processes;   ///< in file order (= start order)
+  std::vector<std::string> warnings;    ///< validation warnings, "FILE:LINE:COL: key `K`: warning: ..."
+  std::string text;                     ///< the YAML text it was loaded from (a container reloads the same)
+  bool embedded = false;                ///< loaded from the embedded default, not from a file
 
-  const MachineSpec* machine(const std::string& name) const;
-  const ProcessSpec* process(const std::string& name) const;
+  const MachineSpec* machine(const std::string& name) const;   ///< nullptr if unknown
+  const ProcessSpec* process(const std::string& name) const;   ///< nullptr if unknown
 };
 
 }  // namespace pbd
