@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -122,13 +123,58 @@ enum class WriteResult { Ok, NotActive, NotBound, Error };
 const char* to_string(WriteResult r);
 
 namespace detail {
-class ReaderBackend;
-class WriterBackend;
+
+/// What a typed port sees of the runtime (implemented in libpbd_runtime). Not for components.
+class PortBackend {
+public:
+  virtual ~PortBackend() = default;
+  virtual int matched() const = 0;                   ///< matched remote endpoints right now
+  virtual const std::string& topic() const = 0;      ///< topic after remapping
+};
+
+class ReaderBackend : public PortBackend {
+public:
+  virtual uint64_t refused() const = 0;              ///< samples taken but not delivered
+  virtual std::recursive_mutex& buffer_mutex() const = 0;   ///< guards the Input's sample buffer
+};
+
+class WriterBackend : public PortBackend {
+public:
+  virtual WriteResult write(const void* sample) = 0; ///< sample: the IDL type of the port
+};
+
+/// Type-erased side of Input<T> used by the runtime: the preallocated sample buffer and the callback.
+class InputBase {
+public:
+  virtual ~InputBase() = default;
+  virtual void* buffer() = 0;                        ///< the T the reader takes into (reused)
+  virtual bool has_callback() const = 0;
+  virtual void invoke(const SampleInfo& info) = 0;   ///< calls the callback with buffer()
+  void bind(ReaderBackend* b) { backend_ = b; }
+  void mark_received() { has_sample_ = true; }       ///< buffer() holds a valid sample
+
+protected:
+  ReaderBackend* backend_ = nullptr;
+  bool has_sample_ = false;
+};
+
+/// Type-erased side of Output<T>.
+class OutputBase {
+public:
+  void bind(WriterBackend* b) { backend_ = b; }
+
+protected:
+  WriterBackend* backend_ = nullptr;
+};
+
+const std::string& empty_string();
+
 }  // namespace detail
 
-/// A typed input port. Bound by the runtime before on_configure.
+/// A typed input port. Bound by the runtime before on_configure. The runtime takes every sample into
+/// one preallocated T owned by the port (no allocation per sample once its sequences have grown).
 template <class T>
-class Input {
+class Input : public detail::InputBase {
 public:
   using Callback = std::function<void(const T&, const SampleInfo&)>;
   /// Installs the sample callback (call it in on_configure). Runs on the component's executor.
@@ -136,29 +182,29 @@ public:
   /// Copies the newest sample received so far (also without a callback); false if none yet.
   bool latest(T& out) const;
   /// Samples received but not delivered because the component was not active (or had no callback).
-  uint64_t refused() const;
+  uint64_t refused() const { return backend_ ? backend_->refused() : 0; }
   /// Number of matched writers right now.
-  int matched() const;
-  const std::string& topic() const;   ///< the topic after remapping
+  int matched() const { return backend_ ? backend_->matched() : 0; }
+  const std::string& topic() const { return backend_ ? backend_->topic() : detail::empty_string(); }   ///< the topic after remapping
+
+  void* buffer() override { return &buffer_; }
+  bool has_callback() const override { return static_cast<bool>(callback_); }
+  void invoke(const SampleInfo& info) override { callback_(buffer_, info); }
 
 private:
-  friend class detail::ReaderBackend;
   Callback callback_;
-  detail::ReaderBackend* backend_ = nullptr;
+  T buffer_{};
 };
 
 /// A typed output port. Bound by the runtime before on_configure.
 template <class T>
-class Output {
+class Output : public detail::OutputBase {
 public:
-  /// Writes one sample. Never throws, never blocks longer than the QoS's max blocking time.
-  WriteResult write(const T& sample);
-  int matched() const;                ///< number of matched readers right now
-  const std::string& topic() const;   ///< the topic after remapping
-
-private:
-  friend class detail::WriterBackend;
-  detail::WriterBackend* backend_ = nullptr;
+  /// Writes one sample. Never throws, never blocks longer than the QoS's max blocking time (100 ms).
+  /// NotActive while the component is not active (unless the port is declared when_inactive).
+  WriteResult write(const T& sample) { return backend_ ? backend_->write(&sample) : WriteResult::NotBound; }
+  int matched() const { return backend_ ? backend_->matched() : 0; }   ///< number of matched readers right now
+  const std::string& topic() const { return backend_ ? backend_->topic() : detail::empty_string(); }   ///< the topic after remapping
 };
 
 // ---------------------------------------------------------------------------------------------------
@@ -207,6 +253,10 @@ public:
 enum class LifecycleState { Unconfigured, Inactive, Active, Error, Finalized };
 const char* to_string(LifecycleState s);
 
+namespace detail {
+class ComponentCore;
+}
+
 /// Base class of every component. Hooks are optional; an exception escaping one puts the component in
 /// LifecycleState::Error with the exception's message as the reason.
 class Component {
@@ -222,8 +272,7 @@ public:
   const Clock& clock() const { return ctx_->clock(); }
 
 private:
-  friend class Runtime;
-  friend class ComponentHost;
+  friend class detail::ComponentCore;
   Context* ctx_ = nullptr;
 };
 
@@ -246,46 +295,73 @@ private:
 struct ComponentSpec {
   std::string type;                   ///< registered type name: "ur10_bridge"
   std::string description;            ///< one line
-  std::vector<ParamInfo> params;
-  std::vector<PortInfo> ports;
+  std::vector<ParamInfo> params;      ///< in declaration order
+  std::vector<PortInfo> ports;        ///< in declaration order
   bool concurrent = false;            ///< callbacks may run concurrently
   std::string origin = "built-in";    ///< "built-in" or the plugin file it came from
 
   // Used by the runtime:
-  std::function<std::unique_ptr<Component>()> create;
-  /// Sets parameter `index` of a created component (value already checked against params[index]).
+  std::function<std::unique_ptr<Component>()> create;   ///< a new instance, default parameters
+  /// Sets parameter `index` of a created component; throws ConfigError when the value's kind is wrong.
   std::vector<std::function<void(Component&, const ParamValue&)>> set_param;
-  /// Binds port `index` of a created component to a backend the runtime made for it.
+  /// How the runtime reaches port `index` of a created component.
   struct PortBinding {
-    std::function<void(Component&, detail::ReaderBackend*)> bind_reader;
-    std::function<void(Component&, detail::WriterBackend*)> bind_writer;
+    std::function<detail::InputBase*(Component&)> input;     ///< Read ports: the Input<T> member
+    std::function<detail::OutputBase*(Component&)> output;   ///< Write ports: the Output<T> member
     std::function<void*()> make_type_support;   ///< new eprosima::fastdds::dds::TopicDataType (owned by caller)
-    std::function<void(const void* sample, void* callback_owner, const SampleInfo&)> deliver;
+    bool keyed = false;                         ///< the IDL type has @key members
   };
-  std::vector<PortBinding> bindings;
+  std::vector<PortBinding> bindings;  ///< parallel to `ports`
 
   const ParamInfo* find_param(const std::string& name) const;
   const PortInfo* find_port(const std::string& name) const;
 };
 
+namespace detail {
+struct NoParams {};   ///< Params of a component that derives from Component directly
+template <class C, class = void>
+struct params_of {
+  using type = NoParams;
+};
+template <class C>
+struct params_of<C, std::void_t<typename C::Params>> {
+  using type = typename C::Params;
+};
+template <class C>
+using params_of_t = typename params_of<C>::type;
+}  // namespace detail
+
+/// The builder a component's `static void declare(pbd::Declare<C>&)` fills. Every call throws
+/// ConfigError on a malformed declaration (duplicate name, empty name, modifier without a port).
 template <class C>
 class Declare {
 public:
   explicit Declare(ComponentSpec& spec) : spec_(spec) {}
 
+  /// The registered type name (letters, digits, '_') and a one-line description.
   Declare& type(std::string name, std::string description);
+  /// Callbacks of this component may run concurrently (no serialisation by the runtime).
   Declare& concurrent();
 
-  /// A parameter bound to a field of C::Params. `unit`: "Hz", "m", "s", "1", "" (strings).
+  /// A parameter bound to a field of C::Params; its kind follows the field type (bool, int/int64,
+  /// double, std::string, std::vector<double>, std::vector<std::string>); its default is the field's
+  /// in-class initialiser. `unit`: "Hz", "m", "s", "1", "" (strings).
   template <class F>
-  Declare& param(std::string name, F C::Params::*field, std::string unit, std::optional<double> min,
+  Declare& param(std::string name, F detail::params_of_t<C>::*field, std::string unit, std::optional<double> min,
                  std::optional<double> max, std::string description);
+  /// A parameter without unit or bounds (strings, lists, flags).
+  template <class F>
+  Declare& param(std::string name, F detail::params_of_t<C>::*field, std::string description) {
+    return param(std::move(name), field, "", std::nullopt, std::nullopt, std::move(description));
+  }
   /// A string parameter restricted to `choices`.
-  Declare& choice(std::string name, std::string C::Params::*field, std::vector<std::string> choices,
+  Declare& choice(std::string name, std::string detail::params_of_t<C>::*field, std::vector<std::string> choices,
                   std::string description);
 
+  /// An input port bound to a member Input<T> of C; T must be an IDL topic type.
   template <class T>
   Declare& read(std::string port, Input<T> C::*member, std::string topic, QosSpec qos, std::string description);
+  /// An output port bound to a member Output<T> of C.
   template <class T>
   Declare& write(std::string port, Output<T> C::*member, std::string topic, QosSpec qos, std::string description);
   /// Modifiers for the port declared last.
@@ -293,27 +369,58 @@ public:
   Declare& required();
 
 private:
+  void check_new_name(const std::string& what, const std::string& name) const;
+  template <class T>
+  void add_port(std::string port, std::string topic, Direction dir, QosSpec qos, std::string description,
+                ComponentSpec::PortBinding binding);
   ComponentSpec& spec_;
 };
 
 /// All component types known to this process (built-ins, then plugins as they are loaded).
+/// One instance per process, in libpbd_runtime.so.
 class Registry {
 public:
   static Registry& global();
   void add(ComponentSpec spec);                              ///< throws ConfigError on a duplicate type
-  const ComponentSpec* find(const std::string& type) const;
+  const ComponentSpec* find(const std::string& type) const;  ///< nullptr when unknown
+  /// The spec of `type`; throws ConfigError "unknown component type `x` (known: a, b, c)" when unknown.
+  const ComponentSpec& get(const std::string& type) const;
   std::vector<std::string> types() const;                    ///< sorted
   /// dlopen()s a plugin; its PBD_REGISTER_COMPONENT lines add its types. Throws ConfigError naming the
-  /// file and dlerror() when it cannot be loaded. Loading the same file twice is a no-op.
+  /// file and dlerror() when it cannot be loaded, and when it registers nothing or a duplicate type.
+  /// Loading the same file twice is a no-op.
   void load_plugin(const std::string& path);
+  /// Errors of static registrations (built-in duplicates, malformed declarations), in order.
+  std::vector<std::string> registration_errors() const;
+
+  /// Used by PBD_REGISTER_COMPONENT: builds and adds a spec without throwing (errors are recorded).
+  static bool register_static(ComponentSpec (*make)(), const char* class_name) noexcept;
+
+  Registry();
+  ~Registry();
+  Registry(const Registry&) = delete;
+  Registry& operator=(const Registry&) = delete;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
+/// The spec of component class C (runs C::declare).
 template <class C>
 ComponentSpec make_spec();
 
 }  // namespace pbd
 
-/// Registers a component class (which has `static void declare(pbd::Declare<C>&)`) by its declared type.
-#define PBD_REGISTER_COMPONENT(Class) /* implemented in component_impl.hpp */
+#define PBD_DETAIL_CAT2(a, b) a##b
+#define PBD_DETAIL_CAT(a, b) PBD_DETAIL_CAT2(a, b)
+
+/// Registers a component class (which has `static void declare(pbd::Declare<C>&)`) by its declared
+/// type, at load time of the program or plugin that contains the line. Use at namespace scope.
+#define PBD_REGISTER_COMPONENT(Class)                                                              \
+  namespace {                                                                                      \
+  [[maybe_unused]] const bool PBD_DETAIL_CAT(pbd_registered_component_, __LINE__) =                \
+      ::pbd::Registry::register_static(&::pbd::make_spec<Class>, #Class);                          \
+  }
 
 #include <pbd/detail/component_impl.hpp>
