@@ -1,0 +1,33 @@
+// pbd — the embedded default composition: the text of config/compositions/demo.yaml (the composition
+// tests check that both are identical, so edit the YAML file and paste it here).
+#include <pbd/composition_loader.hpp>
+
+namespace pbd {
+
+const char* default_composition_text() {
+  return R"yaml(# The embedded default composition of `pbd launch` (compiled into the binary: composition/src/composition_demo.cpp
+# must hold the same text; a test checks it). An example source feeding an example sink in another process.
+name: demo
+dds:
+  domain: 0
+  discovery: multicast
+  lease_announcement_s: 0.5
+machines:
+  local: { address: 127.0.0.1 }
+processes:
+  - name: producer
+    machine: local
+    restart: on-failure
+    components:
+      - { type: example_source, name: source }
+  - name: consumer
+    machine: local
+    restart: on-failure
+    components:
+      - { type: example_sink, name: sink }
+)yaml";
+}
+
+const char* default_composition_name() { return "demo"; }
+
+}  // namespace pbd

@@ -1,0 +1,936 @@
+// pbd — composition loader and validator. Reads the YAML with yaml-cpp (marks give line/column), checks
+// every key, type, parameter, name, machine, remap, QoS profile and topic type, and collects every
+// problem before throwing one CompositionError.
+#include <pbd/composition_loader.hpp>
+
+#include <yaml-cpp/yaml.h>
+
+#include <arpa/inet.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+#include <cctype>
+
+namespace fs = std::filesystem;
+
+namespace pbd {
+
+std::string Diagnostic::str() const {
+  return where.str() + (severity == Severity::Warning ? ": warning: " : ": ") + message;
+}
+
+static std::string join_lines(const std::vector<Diagnostic>& errors) {
+  std::string s;
+  for (const auto& e : errors) {
+    if (!s.empty()) {
+      s += "\n";
+    }
+    s += e.str();
+  }
+  return s;
+}
+
+CompositionError::CompositionError(std::vector<Diagnostic> errors, std::vector<Diagnostic> warnings)
+    : ConfigError(join_lines(errors)), errors_(std::move(errors)), warnings_(std::move(warnings)) {}
+
+std::vector<const ProcessSpec*> processes_on(const Composition& c, const std::string& machine) {
+  std::vector<const ProcessSpec*> out;
+  for (const auto& p : c.processes) {
+    if (machine.empty() || p.machine == machine) {
+      out.push_back(&p);
+    }
+  }
+  return out;
+}
+
+std::vector<TopicUse> composition_topics(const Composition& c, const Registry* registry) {
+  const Registry& reg = registry ? *registry : Registry::global();
+  std::map<std::string, TopicUse> topics;
+  for (const auto& p : c.processes) {
+    for (const auto& ci : p.components) {
+      const ComponentSpec* spec = reg.find(ci.type);
+      if (!spec) {
+        continue;
+      }
+      for (const auto& port : spec->ports) {
+        TopicUse& t = topics[ci.topic_of(port)];
+        t.topic = ci.topic_of(port);
+        TopicEndpoint e{p.name, ci.name, port.name, port.type_name, port.required};
+        if (port.direction == Direction::Write) {
+          if (t.writers.empty()) {
+            t.type_name = port.type_name;
+          }
+          t.writers.push_back(e);
+        } else {
+          if (t.writers.empty() && t.readers.empty()) {
+            t.type_name = port.type_name;
+          }
+          t.readers.push_back(e);
+        }
+      }
+    }
+  }
+  std::vector<TopicUse> out;
+  for (auto& [name, t] : topics) {
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+namespace {
+
+std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
+  std::string s;
+  for (const auto& x : v) {
+    if (!s.empty()) {
+      s += sep;
+    }
+    s += x;
+  }
+  return s;
+}
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.15g", v);
+  return buf;
+}
+
+std::string unit_suffix(const ParamInfo& p) {
+  return (p.unit.empty() || p.unit == "1") ? std::string() : " [" + p.unit + "]";
+}
+
+bool valid_name(const std::string& s) {
+  if (s.empty()) {
+    return false;
+  }
+  for (char ch : s) {
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.')) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool valid_topic(const std::string& s) {
+  if (s.empty() || s.front() == '/' || s.back() == '/') {
+    return false;
+  }
+  for (char ch : s) {
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '/' || ch == '-' || ch == '.')) {
+      return false;
+    }
+  }
+  return true;
+}
+
+/// One map entry: its key text and the key and value nodes.
+struct Entry {
+  std::string key;
+  YAML::Node key_node;
+  YAML::Node value;
+};
+
+/// The validation pass: every check appends to `errors` / `warnings` and continues.
+class Loader {
+public:
+  Loader(std::string file, std::string base_dir, Registry& reg, bool load_plugins)
+      : file_(std::move(file)), base_(std::move(base_dir)), reg_(reg), load_plugins_(load_plugins) {}
+
+  std::vector<Diagnostic> errors;
+  std::vector<Diagnostic> warnings;
+
+  Composition run(const std::string& text);
+
+private:
+  std::string file_;
+  std::string base_;
+  Registry& reg_;
+  bool load_plugins_;
+  std::set<std::string> qos_profiles_;   // profile names found in the QoS file
+  bool have_qos_file_ = false;
+
+  SourceRef ref(const YAML::Node& n, const std::string& key) const {
+    SourceRef r;
+    r.file = file_;
+    r.key = key;
+    if (n.IsDefined()) {
+      const YAML::Mark m = n.Mark();
+      if (m.line >= 0) {
+        r.line = m.line + 1;
+        r.column = m.column + 1;
+      }
+    }
+    return r;
+  }
+  void error(const SourceRef& r, std::string msg) {
+    errors.push_back({Diagnostic::Severity::Error, r, std::move(msg)});
+  }
+  void error(const YAML::Node& n, const std::string& key, std::string msg) { error(ref(n, key), std::move(msg)); }
+  void warn(const SourceRef& r, std::string msg) {
+    warnings.push_back({Diagnostic::Severity::Warning, r, std::move(msg)});
+  }
+
+  /// Mark of a value, falling back to its key's mark (a null value has no useful mark).
+  static const YAML::Node& at(const Entry& e) { return e.value.IsNull() ? e.key_node : e.value; }
+
+  /// The entries of a map, checking that it is a map, that keys are unique and allowed.
+  std::vector<Entry> entries(const YAML::Node& node, const YAML::Node& mark_node, const std::string& key,
+                             const std::vector<std::string>* allowed) {
+    std::vector<Entry> out;
+    if (!node.IsDefined() || node.IsNull()) {
+      return out;
+    }
+    if (!node.IsMap()) {
+      error(node, key, "expected a map (key: value), got " + kind_of(node));
+      (void)mark_node;
+      return out;
+    }
+    std::map<std::string, int> seen;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      if (!it->first.IsScalar()) {
+        error(it->first, key, "map keys must be plain names");
+        continue;
+      }
+      const std::string k = it->first.Scalar();
+      const std::string path = key.empty() ? k : key + "." + k;
+      if (allowed && std::find(allowed->begin(), allowed->end(), k) == allowed->end()) {
+        error(it->first, path, "unknown key `" + k + "`; allowed keys here: " + join(*allowed));
+        continue;
+      }
+      auto [pos, fresh] = seen.emplace(k, it->first.Mark().line + 1);
+      if (!fresh) {
+        error(it->first, path, "duplicate key `" + k + "` (first given at line " + std::to_string(pos->second) + ")");
+        continue;
+      }
+      out.push_back({k, it->first, it->second});
+    }
+    return out;
+  }
+
+  static std::string kind_of(const YAML::Node& n) {
+    if (n.IsMap()) return "a map";
+    if (n.IsSequence()) return "a list";
+    if (n.IsNull()) return "nothing";
+    return "`" + n.Scalar() + "`";
+  }
+
+  bool get_string(const Entry& e, const std::string& key, std::string& out) {
+    if (!e.value.IsScalar()) {
+      error(at(e), key, "expected a string, got " + kind_of(e.value));
+      return false;
+    }
+    out = e.value.Scalar();
+    return true;
+  }
+
+  static bool parse_int(const YAML::Node& n, int64_t& out) {
+    if (!n.IsScalar() || n.Tag() == "!") {
+      return false;
+    }
+    const std::string& s = n.Scalar();
+    if (s.empty()) return false;
+    errno = 0;
+    char* end = nullptr;
+    const long long v = std::strtoll(s.c_str(), &end, 10);
+    if (errno != 0 || *end != '\0') return false;
+    out = v;
+    return true;
+  }
+  static bool parse_double(const YAML::Node& n, double& out) {
+    if (!n.IsScalar() || n.Tag() == "!") {
+      return false;
+    }
+    const std::string& s = n.Scalar();
+    if (s.empty()) return false;
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (*end != '\0' || !std::isfinite(v)) return false;
+    out = v;
+    return true;
+  }
+  static bool parse_bool(const YAML::Node& n, bool& out) {
+    if (!n.IsScalar() || n.Tag() == "!") return false;
+    const std::string& s = n.Scalar();
+    if (s == "true" || s == "True" || s == "TRUE" || s == "yes" || s == "on") { out = true; return true; }
+    if (s == "false" || s == "False" || s == "FALSE" || s == "no" || s == "off") { out = false; return true; }
+    return false;
+  }
+
+  /// An integer in [lo, hi] (error otherwise, naming the limit).
+  bool get_int(const Entry& e, const std::string& key, int64_t lo, int64_t hi, int64_t& out) {
+    if (!parse_int(e.value, out)) {
+      error(at(e), key, "expected an integer, got " + kind_of(e.value));
+      return false;
+    }
+    if (out < lo) {
+      error(at(e), key, "value " + std::to_string(out) + " is below the minimum " + std::to_string(lo));
+      return false;
+    }
+    if (out > hi) {
+      error(at(e), key, "value " + std::to_string(out) + " is above the maximum " + std::to_string(hi));
+      return false;
+    }
+    return true;
+  }
+  /// A number in [lo, hi] (lo_open: strictly above lo).
+  bool get_double(const Entry& e, const std::string& key, double lo, bool lo_open, double hi, const char* unit,
+                  double& out) {
+    if (!parse_double(e.value, out)) {
+      error(at(e), key, "expected a number [" + std::string(unit) + "], got " + kind_of(e.value));
+      return false;
+    }
+    if (lo_open ? !(out > lo) : out < lo) {
+      error(at(e), key, "value " + num(out) + " must be " + (lo_open ? "above " : "at least ") + num(lo) + " " + unit);
+      return false;
+    }
+    if (out > hi) {
+      error(at(e), key, "value " + num(out) + " is above the maximum " + num(hi) + " " + unit);
+      return false;
+    }
+    return true;
+  }
+
+  std::string resolve(const std::string& p) const {
+    fs::path path(p);
+    if (path.is_relative() && !base_.empty()) {
+      path = fs::path(base_) / path;
+    }
+    return path.lexically_normal().string();
+  }
+
+  void read_dds(const Entry& e, Composition& c, std::map<std::string, YAML::Node>& later);
+  void read_plugins(const Entry& e, Composition& c);
+  void read_machines(const Entry& e, Composition& c);
+  void read_process(const YAML::Node& n, size_t index, Composition& c,
+                    std::map<std::string, SourceRef>& component_names, std::map<std::string, SourceRef>& process_names,
+                    std::map<std::string, SourceRef>& port_refs);
+  void read_restart(const Entry& e, const std::string& key, RestartPolicy& r);
+  void read_component(const YAML::Node& n, const std::string& key, ComponentInstance& ci,
+                      std::map<std::string, SourceRef>& port_refs);
+  bool read_param(const YAML::Node& v, const std::string& key, const ParamInfo& info, ParamValue& out);
+  bool check_param_number(const YAML::Node& v, const std::string& key, const ParamInfo& info, double x);
+  bool check_param_choice(const YAML::Node& v, const std::string& key, const ParamInfo& info, const std::string& s);
+  void check_topics(const Composition& c, const std::map<std::string, SourceRef>& port_refs);
+};
+
+void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML::Node>& later) {
+  static const std::vector<std::string> allowed{"domain", "discovery", "server", "qos", "lease_announcement_s"};
+  c.dds.where = ref(e.key_node, "dds");
+  for (const auto& d : entries(e.value, e.key_node, "dds", &allowed)) {
+    const std::string key = "dds." + d.key;
+    if (d.key == "domain") {
+      int64_t v = 0;
+      if (get_int(d, key, 0, 232, v)) c.dds.domain = static_cast<int>(v);
+    } else if (d.key == "discovery") {
+      std::string s;
+      if (get_string(d, key, s)) {
+        if (s == "multicast") c.dds.discovery = DiscoveryMode::Multicast;
+        else if (s == "unicast") c.dds.discovery = DiscoveryMode::Unicast;
+        else if (s == "server") c.dds.discovery = DiscoveryMode::Server;
+        else error(at(d), key, "unknown discovery mode `" + s + "`; allowed: multicast, unicast, server");
+      }
+    } else if (d.key == "server") {
+      later["server"] = d.key_node;
+      static const std::vector<std::string> sallowed{"machine", "port"};
+      for (const auto& s : entries(d.value, d.key_node, key, &sallowed)) {
+        const std::string skey = key + "." + s.key;
+        if (s.key == "machine") {
+          if (get_string(s, skey, c.dds.server_machine)) later["server.machine"] = at(s);
+        } else {
+          int64_t v = 0;
+          if (get_int(s, skey, 1, 65535, v)) c.dds.server_port = static_cast<int>(v);
+        }
+      }
+    } else if (d.key == "qos") {
+      std::string s;
+      if (get_string(d, key, s)) {
+        c.dds.qos_file = resolve(s);
+        have_qos_file_ = true;
+        std::ifstream in(c.dds.qos_file);
+        if (!in) {
+          error(at(d), key, "QoS file `" + s + "` not found (looked for " + c.dds.qos_file + ")");
+        } else {
+          // Profile names, for checking `qos:` overrides: every profile_name="..." attribute.
+          std::stringstream ss;
+          ss << in.rdbuf();
+          const std::string xml = ss.str();
+          const std::string tag = "profile_name=\"";
+          for (size_t pos = xml.find(tag); pos != std::string::npos; pos = xml.find(tag, pos + 1)) {
+            const size_t b = pos + tag.size();
+            const size_t q = xml.find('"', b);
+            if (q != std::string::npos) qos_profiles_.insert(xml.substr(b, q - b));
+          }
+        }
+      }
+    } else if (d.key == "lease_announcement_s") {
+      double v = 0;
+      if (get_double(d, key, 0.0, true, 60.0, "s", v)) c.dds.lease_announcement_s = v;
+    }
+  }
+}
+
+void Loader::read_plugins(const Entry& e, Composition& c) {
+  if (!e.value.IsSequence()) {
+    error(at(e), "plugins", "expected a list of plugin files, got " + kind_of(e.value));
+    return;
+  }
+  for (size_t i = 0; i < e.value.size(); ++i) {
+    const YAML::Node n = e.value[i];
+    const std::string key = "plugins[" + std::to_string(i) + "]";
+    if (!n.IsScalar()) {
+      error(n, key, "expected a plugin file path, got " + kind_of(n));
+      continue;
+    }
+    const std::string path = resolve(n.Scalar());
+    if (!fs::exists(path)) {
+      error(n, key, "plugin file `" + n.Scalar() + "` not found (looked for " + path + ")");
+      continue;
+    }
+    c.plugins.push_back(path);
+    if (load_plugins_) {
+      try {
+        reg_.load_plugin(path);
+      } catch (const std::exception& ex) {
+        error(n, key, std::string("cannot load plugin: ") + ex.what());
+      }
+    }
+  }
+}
+
+void Loader::read_machines(const Entry& e, Composition& c) {
+  static const std::vector<std::string> allowed{"address"};
+  for (const auto& m : entries(e.value, e.key_node, "machines", nullptr)) {
+    const std::string key = "machines." + m.key;
+    MachineSpec ms;
+    ms.name = m.key;
+    ms.where = ref(m.key_node, key);
+    if (!valid_name(m.key)) {
+      error(m.key_node, key, "machine name `" + m.key + "` may contain only letters, digits, '_', '-', '.'");
+    }
+    bool have_address = false;
+    if (!m.value.IsMap()) {
+      error(at(m), key, "expected a map {address: IPv4}, got " + kind_of(m.value));
+    } else {
+      for (const auto& a : entries(m.value, m.key_node, key, &allowed)) {
+        std::string s;
+        if (get_string(a, key + ".address", s)) {
+          have_address = true;
+          in_addr addr{};
+          if (inet_pton(AF_INET, s.c_str(), &addr) != 1) {
+            error(at(a), key + ".address", "bad address `" + s + "`: expected an IPv4 address such as 192.168.1.10");
+          }
+          ms.address = s;
+        }
+      }
+      if (!have_address) {
+        error(m.key_node, key + ".address", "missing: every machine needs an IPv4 `address`");
+      }
+    }
+    c.machines.push_back(ms);
+  }
+}
+
+void Loader::read_restart(const Entry& e, const std::string& key, RestartPolicy& r) {
+  auto parse_when = [&](const Entry& w, const std::string& k) {
+    std::string s;
+    if (!get_string(w, k, s)) return;
+    if (s == "never") r.when = RestartPolicy::When::Never;
+    else if (s == "on-failure") r.when = RestartPolicy::When::OnFailure;
+    else if (s == "always") r.when = RestartPolicy::When::Always;
+    else error(at(w), k, "unknown restart policy `" + s + "`; allowed: never, on-failure, always");
+  };
+  if (e.value.IsScalar()) {
+    parse_when(e, key);
+    return;
+  }
+  static const std::vector<std::string> allowed{"when", "max_restarts", "window_s", "backoff_initial_s", "backoff_max_s"};
+  const YAML::Node* max_node = nullptr;
+  YAML::Node max_holder;
+  for (const auto& f : entries(e.value, e.key_node, key, &allowed)) {
+    const std::string k = key + "." + f.key;
+    if (f.key == "when") {
+      parse_when(f, k);
+    } else if (f.key == "max_restarts") {
+      int64_t v = 0;
+      if (get_int(f, k, 0, 1000000, v)) r.max_restarts = static_cast<int>(v);
+    } else if (f.key == "window_s") {
+      get_double(f, k, 0.0, true, 1e9, "s", r.window_s);
+    } else if (f.key == "backoff_initial_s") {
+      get_double(f, k, 0.0, false, 3600.0, "s", r.backoff_initial_s);
+    } else if (f.key == "backoff_max_s") {
+      if (get_double(f, k, 0.0, false, 3600.0, "s", r.backoff_max_s)) {
+        max_holder = at(f);
+        max_node = &max_holder;
+      }
+    }
+  }
+  if (r.backoff_max_s < r.backoff_initial_s) {
+    error(max_node ? *max_node : e.key_node, key + ".backoff_max_s",
+          "backoff_max_s " + num(r.backoff_max_s) + " s is below backoff_initial_s " + num(r.backoff_initial_s) + " s");
+  }
+}
+
+bool Loader::check_param_number(const YAML::Node& v, const std::string& key, const ParamInfo& info, double x) {
+  if (info.min && x < *info.min) {
+    error(v, key, "value " + num(x) + " is below the minimum " + num(*info.min) + unit_suffix(info) + " of `" + info.name + "`");
+    return false;
+  }
+  if (info.max && x > *info.max) {
+    error(v, key, "value " + num(x) + " is above the maximum " + num(*info.max) + unit_suffix(info) + " of `" + info.name + "`");
+    return false;
+  }
+  return true;
+}
+
+bool Loader::check_param_choice(const YAML::Node& v, const std::string& key, const ParamInfo& info, const std::string& s) {
+  if (!info.choices.empty() && std::find(info.choices.begin(), info.choices.end(), s) == info.choices.end()) {
+    error(v, key, "value `" + s + "` is not one of the choices of `" + info.name + "`: " + join(info.choices));
+    return false;
+  }
+  return true;
+}
+
+bool Loader::read_param(const YAML::Node& v, const std::string& key, const ParamInfo& info, ParamValue& out) {
+  auto mistyped = [&](const std::string& expected) {
+    error(v, key, "parameter `" + info.name + "` expects " + expected + ", got " + kind_of(v) +
+                      (v.IsScalar() && v.Tag() == "!" ? " (a quoted string)" : ""));
+    return false;
+  };
+  switch (info.kind) {
+    case ParamKind::Bool: {
+      bool b = false;
+      if (!parse_bool(v, b)) return mistyped("a bool (true/false)");
+      out = b;
+      return true;
+    }
+    case ParamKind::Int: {
+      int64_t i = 0;
+      if (!parse_int(v, i)) {
+        double d = 0;
+        return mistyped(parse_double(v, d) ? "an integer (no fraction)" : "an integer");
+      }
+      if (!check_param_number(v, key, info, static_cast<double>(i))) return false;
+      out = i;
+      return true;
+    }
+    case ParamKind::Double: {
+      double d = 0;
+      if (!parse_double(v, d)) return mistyped("a number" + unit_suffix(info));
+      if (!check_param_number(v, key, info, d)) return false;
+      out = d;
+      return true;
+    }
+    case ParamKind::String: {
+      if (!v.IsScalar()) return mistyped("a string");
+      if (!check_param_choice(v, key, info, v.Scalar())) return false;
+      out = v.Scalar();
+      return true;
+    }
+    case ParamKind::DoubleList: {
+      if (!v.IsSequence()) return mistyped("a list of numbers" + unit_suffix(info));
+      std::vector<double> xs;
+      bool ok = true;
+      for (size_t i = 0; i < v.size(); ++i) {
+        double d = 0;
+        const std::string k = key + "[" + std::to_string(i) + "]";
+        if (!parse_double(v[i], d)) {
+          error(v[i], k, "parameter `" + info.name + "` expects a list of numbers, element " + std::to_string(i) +
+                             " is " + kind_of(v[i]));
+          ok = false;
+          continue;
+        }
+        ok = check_param_number(v[i], k, info, d) && ok;
+        xs.push_back(d);
+      }
+      if (ok) out = xs;
+      return ok;
+    }
+    case ParamKind::StringList: {
+      if (!v.IsSequence()) return mistyped("a list of strings");
+      std::vector<std::string> xs;
+      bool ok = true;
+      for (size_t i = 0; i < v.size(); ++i) {
+        const std::string k = key + "[" + std::to_string(i) + "]";
+        if (!v[i].IsScalar()) {
+          error(v[i], k, "parameter `" + info.name + "` expects a list of strings, element " + std::to_string(i) +
+                             " is " + kind_of(v[i]));
+          ok = false;
+          continue;
+        }
+        ok = check_param_choice(v[i], k, info, v[i].Scalar()) && ok;
+        xs.push_back(v[i].Scalar());
+      }
+      if (ok) out = xs;
+      return ok;
+    }
+  }
+  return false;
+}
+
+void Loader::read_component(const YAML::Node& n, const std::string& key, ComponentInstance& ci,
+                            std::map<std::string, SourceRef>& port_refs) {
+  static const std::vector<std::string> allowed{"type", "name", "params", "remap", "qos"};
+  ci.where = ref(n, key);
+  if (!n.IsMap()) {
+    error(n, key, "expected a component {type, name, params, remap, qos}, got " + kind_of(n));
+    return;
+  }
+  const auto fields = entries(n, n, key, &allowed);
+  const Entry* params = nullptr;
+  const Entry* remap = nullptr;
+  const Entry* qos = nullptr;
+  for (const auto& f : fields) {
+    const std::string k = key + "." + f.key;
+    if (f.key == "type") {
+      get_string(f, k, ci.type);
+    } else if (f.key == "name") {
+      if (get_string(f, k, ci.name) && !valid_name(ci.name)) {
+        error(at(f), k, "component name `" + ci.name + "` may contain only letters, digits, '_', '-', '.'");
+      }
+    } else if (f.key == "params") {
+      params = &f;
+    } else if (f.key == "remap") {
+      remap = &f;
+    } else if (f.key == "qos") {
+      qos = &f;
+    }
+  }
+  if (ci.type.empty()) {
+    error(n, key + ".type", "missing: every component needs a `type`");
+    return;
+  }
+  if (ci.name.empty()) {
+    ci.name = ci.type;
+  }
+  const ComponentSpec* spec = reg_.find(ci.type);
+  if (!spec) {
+    const auto types = reg_.types();
+    const Entry* t = nullptr;
+    for (const auto& f : fields) {
+      if (f.key == "type") t = &f;
+    }
+    error(t ? at(*t) : n, key + ".type",
+          "unknown component type `" + ci.type + "`; " +
+              (types.empty() ? std::string("no component types are registered")
+                             : "registered types: " + join(types)));
+    return;
+  }
+  // Parameters: check those given, fill in the declared defaults for the rest.
+  if (params) {
+    std::vector<std::string> declared;
+    for (const auto& p : spec->params) declared.push_back(p.name);
+    for (const auto& p : entries(params->value, params->key_node, key + ".params", nullptr)) {
+      const std::string k = key + ".params." + p.key;
+      const ParamInfo* info = spec->find_param(p.key);
+      if (!info) {
+        error(p.key_node, k, "unknown parameter `" + p.key + "` of component type `" + ci.type + "`; " +
+                                 (declared.empty() ? std::string("it declares no parameters")
+                                                   : "declared parameters: " + join(declared)));
+        continue;
+      }
+      ParamValue v;
+      if (read_param(at(p), k, *info, v)) {
+        ci.params[p.key] = v;
+        ci.param_where[p.key] = ref(at(p), k);
+      }
+    }
+  }
+  for (const auto& p : spec->params) {
+    ci.params.emplace(p.name, p.default_value);
+  }
+  // Remaps: a key is a port name or a port's logical topic.
+  if (remap) {
+    for (const auto& r : entries(remap->value, remap->key_node, key + ".remap", nullptr)) {
+      const std::string k = key + ".remap." + r.key;
+      bool known = false;
+      for (const auto& port : spec->ports) {
+        if (port.name == r.key || port.topic == r.key) known = true;
+      }
+      if (!known) {
+        std::vector<std::string> names;
+        for (const auto& port : spec->ports) names.push_back(port.name + " (" + port.topic + ")");
+        error(r.key_node, k, "remap of unknown port or topic `" + r.key + "` of component type `" + ci.type + "`; " +
+                                 (names.empty() ? std::string("it has no ports") : "ports: " + join(names)));
+        continue;
+      }
+      std::string to;
+      if (!get_string(r, k, to)) continue;
+      if (!valid_topic(to)) {
+        error(at(r), k, "bad topic name `" + to + "`: use letters, digits, '_', '-', '.', '/' (not at either end)");
+        continue;
+      }
+      ci.remaps[r.key] = to;
+      for (const auto& port : spec->ports) {
+        if (port.name == r.key || (port.topic == r.key && !ci.remaps.count(port.name))) {
+          port_refs[ci.name + "." + port.name] = ref(at(r), k);
+        }
+      }
+    }
+  }
+  // QoS overrides: port → profile of the QoS file.
+  if (qos) {
+    for (const auto& q : entries(qos->value, qos->key_node, key + ".qos", nullptr)) {
+      const std::string k = key + ".qos." + q.key;
+      if (!spec->find_port(q.key)) {
+        std::vector<std::string> names;
+        for (const auto& port : spec->ports) names.push_back(port.name);
+        error(q.key_node, k, "QoS override of unknown port `" + q.key + "` of component type `" + ci.type + "`; ports: " +
+                                 join(names));
+        continue;
+      }
+      std::string profile;
+      if (!get_string(q, k, profile)) continue;
+      if (!have_qos_file_) {
+        error(at(q), k, "QoS profile `" + profile + "` given but the composition names no QoS file (dds.qos)");
+        continue;
+      }
+      if (!qos_profiles_.empty() && !qos_profiles_.count(profile)) {
+        std::vector<std::string> names(qos_profiles_.begin(), qos_profiles_.end());
+        error(at(q), k, "QoS profile `" + profile + "` is not in the QoS file; its profiles: " + join(names));
+        continue;
+      }
+      ci.qos_profiles[q.key] = profile;
+    }
+  }
+}
+
+void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
+                          std::map<std::string, SourceRef>& component_names,
+                          std::map<std::string, SourceRef>& process_names, std::map<std::string, SourceRef>& port_refs) {
+  static const std::vector<std::string> allowed{"name", "machine", "restart", "components"};
+  const std::string key = "processes[" + std::to_string(index) + "]";
+  ProcessSpec p;
+  p.where = ref(n, key);
+  if (!n.IsMap()) {
+    error(n, key, "expected a process {name, machine, restart, components}, got " + kind_of(n));
+    return;
+  }
+  const Entry* comps = nullptr;
+  const Entry* machine = nullptr;
+  const auto fields = entries(n, n, key, &allowed);
+  for (const auto& f : fields) {
+    const std::string k = key + "." + f.key;
+    if (f.key == "name") {
+      if (get_string(f, k, p.name)) {
+        if (!valid_name(p.name)) {
+          error(at(f), k, "process name `" + p.name + "` may contain only letters, digits, '_', '-', '.'");
+        }
+        auto [it, fresh] = process_names.emplace(p.name, ref(at(f), k));
+        if (!fresh) {
+          error(at(f), k, "duplicate process name `" + p.name + "` (first used at line " + std::to_string(it->second.line) + ")");
+        }
+      }
+    } else if (f.key == "machine") {
+      machine = &f;
+      get_string(f, k, p.machine);
+    } else if (f.key == "restart") {
+      read_restart(f, k, p.restart);
+    } else if (f.key == "components") {
+      comps = &f;
+    }
+  }
+  if (p.name.empty()) {
+    error(n, key + ".name", "missing: every process needs a `name`");
+  }
+  std::vector<std::string> machine_names;
+  for (const auto& m : c.machines) machine_names.push_back(m.name);
+  if (!machine) {
+    if (c.machines.size() == 1) {
+      p.machine = c.machines.front().name;
+    } else {
+      error(n, key + ".machine", "missing: with several machines every process names its `machine`: " + join(machine_names));
+    }
+  } else if (!p.machine.empty() && !c.machine(p.machine)) {
+    error(at(*machine), key + ".machine", "unknown machine `" + p.machine + "`; machines: " + join(machine_names));
+  }
+  if (!comps || !comps->value.IsSequence() || comps->value.size() == 0) {
+    error(comps ? at(*comps) : n, key + ".components", "expected a non-empty list of components");
+  } else {
+    for (size_t j = 0; j < comps->value.size(); ++j) {
+      const std::string ck = key + ".components[" + std::to_string(j) + "]";
+      ComponentInstance ci;
+      read_component(comps->value[j], ck, ci, port_refs);
+      if (ci.name.empty()) continue;
+      auto [it, fresh] = component_names.emplace(ci.name, ci.where);
+      if (!fresh) {
+        error(ci.where, "duplicate component name `" + ci.name + "` (first used at line " +
+                            std::to_string(it->second.line) + ", key `" + it->second.key +
+                            "`); give one of them a `name`");
+      }
+      p.components.push_back(std::move(ci));
+    }
+  }
+  c.processes.push_back(std::move(p));
+}
+
+void Loader::check_topics(const Composition& c, const std::map<std::string, SourceRef>& port_refs) {
+  // Where a port's topic is decided: its remap entry, or the component.
+  std::map<std::string, SourceRef> comp_refs;
+  for (const auto& p : c.processes) {
+    for (const auto& ci : p.components) comp_refs[ci.name] = ci.where;
+  }
+  auto where = [&](const TopicEndpoint& e) {
+    auto it = port_refs.find(e.component + "." + e.port);
+    return it != port_refs.end() ? it->second : comp_refs[e.component];
+  };
+  for (const auto& t : composition_topics(c, &reg_)) {
+    for (size_t i = 1; i < t.writers.size(); ++i) {
+      const auto& w0 = t.writers.front();
+      const auto& w = t.writers[i];
+      if (w.type_name != w0.type_name) {
+        error(where(w), "topic `" + t.topic + "` has writers of different types: " + w.str() + " writes " + w.type_name +
+                            " but " + w0.str() + " writes " + w0.type_name);
+      }
+    }
+    for (const auto& r : t.readers) {
+      if (t.writers.empty()) {
+        if (r.required) {
+          error(where(r), "required input " + r.str() + " (" + r.type_name + ") has no writer: nobody in the composition writes topic `" +
+                              t.topic + "`");
+        } else {
+          warn(where(r), "input " + r.str() + ": nobody in the composition writes topic `" + t.topic +
+                             "` (it must come from another program)");
+        }
+        continue;
+      }
+      const auto& w0 = t.writers.front();
+      if (r.type_name != w0.type_name) {
+        error(where(r), "topic `" + t.topic + "`: reader " + r.str() + " expects " + r.type_name + " but writer " + w0.str() +
+                            " writes " + w0.type_name);
+      }
+    }
+  }
+}
+
+Composition Loader::run(const std::string& text) {
+  Composition c;
+  c.file = file_;
+  c.text = text;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    SourceRef r;
+    r.file = file_;
+    r.line = e.mark.line >= 0 ? e.mark.line + 1 : 0;
+    r.column = e.mark.column >= 0 ? e.mark.column + 1 : 0;
+    error(r, "YAML syntax error: " + e.msg);
+    return c;
+  }
+  if (!root.IsMap()) {
+    error(root, "", "a composition is a map with keys name, dds, plugins, machines, processes; got " + kind_of(root));
+    return c;
+  }
+  static const std::vector<std::string> allowed{"name", "dds", "plugins", "machines", "processes"};
+  const auto top = entries(root, root, "", &allowed);
+  std::map<std::string, YAML::Node> later;
+  const Entry* processes = nullptr;
+  bool have_machines = false;
+  // Order matters: plugins before processes (their types), machines before processes.
+  for (const auto& e : top) {
+    if (e.key == "name") {
+      get_string(e, "name", c.name);
+    } else if (e.key == "dds") {
+      read_dds(e, c, later);
+    } else if (e.key == "processes") {
+      processes = &e;
+    }
+  }
+  for (const auto& e : top) {
+    if (e.key == "plugins") read_plugins(e, c);
+    if (e.key == "machines") {
+      read_machines(e, c);
+      have_machines = true;
+    }
+  }
+  if (!have_machines) {
+    MachineSpec m;
+    m.name = "localhost";
+    m.address = "127.0.0.1";
+    m.where = ref(root, "machines");
+    c.machines.push_back(m);
+  }
+  if (c.name.empty()) {
+    c.name = fs::path(file_).stem().string();
+  }
+  if (c.dds.discovery == DiscoveryMode::Server) {
+    std::vector<std::string> machine_names;
+    for (const auto& m : c.machines) machine_names.push_back(m.name);
+    if (c.dds.server_machine.empty()) {
+      if (c.machines.size() == 1) {
+        c.dds.server_machine = c.machines.front().name;
+      } else {
+        error(later.count("server") ? later["server"] : root, "dds.server.machine",
+              "missing: discovery `server` needs the machine that runs the server; machines: " + join(machine_names));
+      }
+    } else if (!c.machine(c.dds.server_machine)) {
+      error(later["server.machine"], "dds.server.machine",
+            "unknown discovery server machine `" + c.dds.server_machine + "`; machines: " + join(machine_names));
+    }
+  } else if (later.count("server")) {
+    warn(ref(later["server"], "dds.server"), "ignored: dds.discovery is not `server`");
+  }
+  std::map<std::string, SourceRef> component_names;
+  std::map<std::string, SourceRef> process_names;
+  std::map<std::string, SourceRef> port_refs;
+  if (!processes) {
+    error(root, "processes", "missing: a composition needs a list of `processes`");
+  } else if (!processes->value.IsSequence() || processes->value.size() == 0) {
+    error(at(*processes), "processes", "expected a non-empty list of processes, got " + kind_of(processes->value));
+  } else {
+    for (size_t i = 0; i < processes->value.size(); ++i) {
+      read_process(processes->value[i], i, c, component_names, process_names, port_refs);
+    }
+  }
+  check_topics(c, port_refs);
+  return c;
+}
+
+Composition finish(Loader& l, Composition c) {
+  auto by_place = [](const Diagnostic& a, const Diagnostic& b) {
+    return std::tie(a.where.line, a.where.column) < std::tie(b.where.line, b.where.column);
+  };
+  std::stable_sort(l.errors.begin(), l.errors.end(), by_place);
+  std::stable_sort(l.warnings.begin(), l.warnings.end(), by_place);
+  if (!l.errors.empty()) {
+    throw CompositionError(l.errors, l.warnings);
+  }
+  for (const auto& w : l.warnings) {
+    c.warnings.push_back(w.str());
+  }
+  return c;
+}
+
+}  // namespace
+
+Composition load_composition_text(const std::string& text, const std::string& name, const LoadOptions& options,
+                                  const std::string& base_dir) {
+  Registry& reg = options.registry ? *options.registry : Registry::global();
+  const std::string file = name.empty() ? std::string("<embedded>") : name;
+  Loader l(file, base_dir, reg, options.load_plugins);
+  return finish(l, l.run(text));
+}
+
+Composition load_composition(const std::string& path, const LoadOptions& options) {
+  std::ifstream in(path);
+  if (!in) {
+    throw ConfigError(path + ": cannot read the composition file");
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  Registry& reg = options.registry ? *options.registry : Registry::global();
+  Loader l(path, fs::path(path).parent_path().string(), reg, options.load_plugins);
+  return finish(l, l.run(ss.str()));
+}
+
+}  // namespace pbd

@@ -1,0 +1,359 @@
+// pbd — the real launcher: fork/exec of containers (and of the discovery server), line-prefixed logs,
+// SIGCHLD/SIGINT/SIGTERM through a self-pipe, driving the Supervisor state machine.
+#include <pbd/composition_loader.hpp>
+#include <pbd/launcher.hpp>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+extern char** environ;
+
+namespace pbd::launch {
+
+std::vector<std::string> container_command(const std::string& exe, const std::string& file, const std::string& process) {
+  return {exe, "container", file.empty() ? std::string("--embedded") : file, "--process", process};
+}
+
+namespace {
+
+int g_signal_pipe[2] = {-1, -1};
+volatile sig_atomic_t g_stop_signal = 0;
+
+void on_signal(int sig) {
+  const int saved = errno;
+  if (sig == SIGINT || sig == SIGTERM) g_stop_signal = sig;
+  const char b = static_cast<char>(sig);
+  if (g_signal_pipe[1] >= 0) {
+    ssize_t n = write(g_signal_pipe[1], &b, 1);
+    (void)n;
+  }
+  errno = saved;
+}
+
+class SteadyClock : public MonotonicClock {
+public:
+  double now_s() const override {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+};
+
+/// Reads a child's output and writes it line by line with a "[name] " prefix.
+struct OutputStream {
+  int fd = -1;           // read end of the pipe
+  bool is_err = false;   // child stderr → our stderr
+  std::string prefix;    // "[producer] "
+  std::string partial;   // bytes after the last newline
+};
+
+/// What to exec for each supervised process.
+struct Child {
+  std::vector<std::string> argv;            // program and arguments
+  std::vector<std::string> env;             // extra KEY=VALUE
+  std::string name;                         // prefix
+};
+
+class ForkSpawner : public Spawner {
+public:
+  ForkSpawner(std::vector<Child> children, std::ostream& out) : children_(std::move(children)), out_(out) {}
+
+  std::vector<std::unique_ptr<OutputStream>> streams;   // open pipes of running children
+
+  int spawn(size_t index, int restarts, std::string& error) override {
+    const Child& c = children_[index];
+    int out_pipe[2], err_pipe[2];
+    if (pipe2(out_pipe, O_CLOEXEC) != 0) {
+      error = std::string("pipe: ") + std::strerror(errno);
+      return -1;
+    }
+    if (pipe2(err_pipe, O_CLOEXEC) != 0) {
+      error = std::string("pipe: ") + std::strerror(errno);
+      close(out_pipe[0]);
+      close(out_pipe[1]);
+      return -1;
+    }
+    // Everything the child needs is built before fork (only async-signal-safe calls after it).
+    std::vector<char*> argv;
+    for (const auto& a : c.argv) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    std::vector<std::string> env_store;
+    for (char** e = environ; *e; ++e) {
+      const std::string kv = *e;
+      bool overridden = false;
+      for (const auto& x : c.env) {
+        if (kv.compare(0, x.find('=') + 1, x, 0, x.find('=') + 1) == 0) overridden = true;
+      }
+      if (kv.rfind("PBD_RESTARTS=", 0) == 0) overridden = true;
+      if (!overridden) env_store.push_back(kv);
+    }
+    for (const auto& x : c.env) env_store.push_back(x);
+    env_store.push_back("PBD_RESTARTS=" + std::to_string(restarts));
+    std::vector<char*> envp;
+    for (const auto& e : env_store) envp.push_back(const_cast<char*>(e.c_str()));
+    envp.push_back(nullptr);
+    const bool search_path = c.argv[0].find('/') == std::string::npos;
+    std::vector<std::string> path_candidates;
+    if (search_path) {
+      const char* path = std::getenv("PATH");
+      std::stringstream ss(path ? path : "/usr/bin:/bin");
+      std::string dir;
+      while (std::getline(ss, dir, ':')) path_candidates.push_back((dir.empty() ? "." : dir) + "/" + c.argv[0]);
+    }
+
+    const pid_t parent = getpid();
+    const pid_t pid = fork();
+    if (pid < 0) {
+      error = std::string("fork: ") + std::strerror(errno);
+      close(out_pipe[0]); close(out_pipe[1]); close(err_pipe[0]); close(err_pipe[1]);
+      return -1;
+    }
+    if (pid == 0) {
+      setpgid(0, 0);                      // own process group: terminal Ctrl-C reaches only the launcher
+      prctl(PR_SET_PDEATHSIG, SIGTERM);   // a killed launcher takes its children with it
+      if (getppid() != parent) _exit(126);
+      signal(SIGINT, SIG_DFL);
+      signal(SIGTERM, SIG_DFL);
+      signal(SIGCHLD, SIG_DFL);
+      sigset_t none;
+      sigemptyset(&none);
+      sigprocmask(SIG_SETMASK, &none, nullptr);
+      dup2(out_pipe[1], 1);
+      dup2(err_pipe[1], 2);
+      if (search_path) {
+        for (const auto& cand : path_candidates) execve(cand.c_str(), argv.data(), envp.data());
+      } else {
+        execve(argv[0], argv.data(), envp.data());
+      }
+      const char* msg = "exec failed: ";
+      ssize_t n = write(2, msg, std::strlen(msg));
+      n = write(2, argv[0], std::strlen(argv[0]));
+      n = write(2, "\n", 1);
+      (void)n;
+      _exit(127);
+    }
+    setpgid(pid, pid);
+    close(out_pipe[1]);
+    close(err_pipe[1]);
+    for (int k = 0; k < 2; ++k) {
+      auto s = std::make_unique<OutputStream>();
+      s->fd = k == 0 ? out_pipe[0] : err_pipe[0];
+      fcntl(s->fd, F_SETFL, fcntl(s->fd, F_GETFL) | O_NONBLOCK);
+      s->is_err = k == 1;
+      s->prefix = "[" + c.name + "] ";
+      streams.push_back(std::move(s));
+    }
+    return pid;
+  }
+
+  void signal(int pid, bool kill_it) override {
+    if (pid <= 0) return;
+    const int sig = kill_it ? SIGKILL : SIGTERM;
+    if (::kill(-pid, sig) != 0) ::kill(pid, sig);   // the group; the process alone if it has left it
+  }
+
+  /// Reads what is available on stream `s`; returns false at EOF (stream closed).
+  bool drain(OutputStream& s) {
+    char buf[4096];
+    for (;;) {
+      const ssize_t n = read(s.fd, buf, sizeof buf);
+      if (n > 0) {
+        s.partial.append(buf, static_cast<size_t>(n));
+        size_t nl;
+        while ((nl = s.partial.find('\n')) != std::string::npos) {
+          emit(s, s.partial.substr(0, nl));
+          s.partial.erase(0, nl + 1);
+        }
+        continue;
+      }
+      if (n == 0) {
+        if (!s.partial.empty()) emit(s, s.partial);
+        s.partial.clear();
+        return false;
+      }
+      if (errno == EINTR) continue;
+      return errno == EAGAIN || errno == EWOULDBLOCK;
+    }
+  }
+
+private:
+  void emit(const OutputStream& s, const std::string& line) {
+    std::ostream& o = s.is_err ? std::cerr : out_;
+    o << s.prefix << line << "\n";
+    o.flush();
+  }
+  std::vector<Child> children_;
+  std::ostream& out_;
+};
+
+}  // namespace
+
+int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) {
+  const std::string exe = o.self_exe.empty() ? std::string("/proc/self/exe") : o.self_exe;
+  if (!o.machine.empty() && !c.machine(o.machine)) {
+    std::string names;
+    for (const auto& m : c.machines) names += (names.empty() ? "" : ", ") + m.name;
+    throw ConfigError("unknown machine `" + o.machine + "`; machines of " + c.file + ": " + names);
+  }
+  std::vector<SupervisedProcess> procs;
+  std::vector<Child> children;
+  // The discovery server first (stopped last), when it runs on this machine.
+  if (c.dds.discovery == DiscoveryMode::Server && (o.machine.empty() || o.machine == c.dds.server_machine)) {
+    const MachineSpec* m = c.machine(c.dds.server_machine);
+    SupervisedProcess sp;
+    sp.name = "discovery-server";
+    sp.restart.when = RestartPolicy::When::Always;
+    sp.auxiliary = true;
+    procs.push_back(sp);
+    children.push_back({{o.fastdds, "discovery", "-i", "0", "-l", m ? m->address : "127.0.0.1", "-p",
+                         std::to_string(c.dds.server_port)},
+                        {},
+                        sp.name});
+  }
+  const auto mine = processes_on(c, o.machine);
+  if (mine.empty()) {
+    out << "pbd launch: no process of " << c.file << " runs on machine `" << o.machine << "`\n";
+    return 0;
+  }
+  for (const ProcessSpec* p : mine) {
+    procs.push_back({p->name, p->restart, false});
+    children.push_back({container_command(exe, c.embedded ? std::string() : c.file, p->name),
+                        {"PBD_MACHINE=" + p->machine, "PBD_PROCESS=" + p->name},
+                        p->name});
+  }
+  for (const auto& w : c.warnings) out << w << "\n";
+
+  // Signals arrive through a self-pipe, so the poll loop sees them.
+  if (pipe2(g_signal_pipe, O_CLOEXEC | O_NONBLOCK) != 0) {
+    throw ConfigError(std::string("pipe: ") + std::strerror(errno));
+  }
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  struct sigaction old_int{}, old_term{}, old_chld{};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGCHLD, &sa, &old_chld);
+  g_stop_signal = 0;
+
+  SteadyClock clock;
+  ForkSpawner spawner(children, out);
+  Supervisor sup(procs, spawner, clock, o.stop_timeout_s);
+  sup.on_event = [&](const std::string& s) { out << "pbd launch: " << s << "\n" << std::flush; };
+  bool table_printed = false;
+  sup.on_started = [&](size_t i, int pid) {
+    if (table_printed) out << "pbd launch: started `" << procs[i].name << "` (pid " << pid << ")\n" << std::flush;
+  };
+
+  out << "pbd launch: composition `" << c.name << "` (" << c.file << "), domain " << c.dds.domain << ", discovery "
+      << to_string(c.dds.discovery) << (o.machine.empty() ? std::string(", all machines") : ", machine " + o.machine)
+      << "\n";
+  sup.start();
+  // Where each component runs.
+  out << std::left << std::setw(14) << "MACHINE" << std::setw(18) << "PROCESS" << std::setw(9) << "PID"
+      << "COMPONENT (TYPE)\n";
+  for (size_t i = 0; i < procs.size(); ++i) {
+    const ProcessStatus& st = sup.status()[i];
+    const ProcessSpec* p = c.process(procs[i].name);
+    const std::string machine = p ? p->machine : c.dds.server_machine;
+    std::string comps;
+    if (p) {
+      for (const auto& ci : p->components) comps += (comps.empty() ? "" : ", ") + ci.name + " (" + ci.type + ")";
+    } else {
+      comps = "fastdds discovery server on port " + std::to_string(c.dds.server_port);
+    }
+    out << std::setw(14) << machine << std::setw(18) << procs[i].name << std::setw(9)
+        << (st.state == ProcState::Running ? std::to_string(st.pid) : std::string(to_string(st.state))) << comps
+        << "\n";
+  }
+  out << std::flush;
+  table_printed = true;
+
+  const double t0 = clock.now_s();
+  bool duration_done = false;
+  while (!sup.finished()) {
+    double wait = sup.poll();
+    if (o.duration_s > 0 && !duration_done) {
+      const double left = t0 + o.duration_s - clock.now_s();
+      if (left <= 0) {
+        duration_done = true;
+        sup.shutdown("duration of " + std::to_string(o.duration_s) + " s elapsed");
+        continue;
+      }
+      if (wait < 0 || left < wait) wait = left;
+    }
+    std::vector<pollfd> fds;
+    fds.push_back({g_signal_pipe[0], POLLIN, 0});
+    for (const auto& s : spawner.streams) fds.push_back({s->fd, POLLIN, 0});
+    const int timeout_ms = wait < 0 ? 1000 : static_cast<int>(wait * 1000.0) + 1;
+    const int r = ::poll(fds.data(), fds.size(), timeout_ms);
+    if (r < 0 && errno != EINTR) break;
+    if (fds[0].revents & POLLIN) {
+      char b[64];
+      while (read(g_signal_pipe[0], b, sizeof b) > 0) {
+      }
+    }
+    // Output first, so a child's last lines come before the news of its exit.
+    for (size_t k = 1; k < fds.size(); ++k) {
+      if (fds[k].revents & (POLLIN | POLLHUP | POLLERR)) {
+        OutputStream& s = *spawner.streams[k - 1];
+        if (!spawner.drain(s)) {
+          close(s.fd);
+          s.fd = -1;
+        }
+      }
+    }
+    spawner.streams.erase(std::remove_if(spawner.streams.begin(), spawner.streams.end(),
+                                         [](const std::unique_ptr<OutputStream>& s) { return s->fd < 0; }),
+                          spawner.streams.end());
+    int status = 0;
+    pid_t pid;
+    while ((pid = waitpid(-1, &status, WNOHANG)) > 0) {
+      ExitStatus st;
+      if (WIFSIGNALED(status)) {
+        st.signaled = true;
+        st.code = WTERMSIG(status);
+      } else {
+        st.code = WEXITSTATUS(status);
+      }
+      sup.on_exit(pid, st);
+    }
+    if (g_stop_signal != 0 && !sup.shutting_down()) {
+      sup.shutdown(std::string("received ") + (g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM"));
+    }
+  }
+  // Remaining output of the children.
+  for (auto& s : spawner.streams) {
+    spawner.drain(*s);   // non-blocking: a grandchild left holding the pipe cannot stall the exit
+    close(s->fd);
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGCHLD, &old_chld, nullptr);
+  close(g_signal_pipe[0]);
+  close(g_signal_pipe[1]);
+  g_signal_pipe[0] = g_signal_pipe[1] = -1;
+
+  for (const auto& s : sup.status()) {
+    if (s.state == ProcState::Failed) {
+      out << "pbd launch: FAILED `" << s.name << "`: " << s.failure << "\n";
+    }
+  }
+  out << "pbd launch: " << (sup.failed() ? "finished with failures" : "finished") << "\n" << std::flush;
+  return sup.exit_code();
+}
+
+}  // namespace pbd::launch
