@@ -11,6 +11,11 @@ find_program(PBD_FASTDDSGEN fastddsgen REQUIRED)
 # One file per area. Order does not matter (includes are resolved by the scanner).
 set(PBD_IDL_FILES
   Common.idl
+  Robot.idl
+  Demonstration.idl
+  Training.idl
+  Execution.idl
+  Sensing.idl
   Example.idl
   System.idl
 )
