@@ -1,0 +1,531 @@
+// SEDS optimisation problem: parametrisations, costs with exact gradients, stability constraints.
+// See pbd/seds/seds.hpp for the parametrisations. Notation: D = joint dimension (2d for the likelihood,
+// d for MSE), T = number of points. All per-point work is done on preallocated d×T / D×T / K×T buffers.
+#include "pbd/seds/seds.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+namespace pbd::seds {
+namespace {
+
+constexpr double kLog2Pi = 1.8378770664093454835606594728112;
+
+int tri(int n) { return n * (n + 1) / 2; }
+
+// Lower-triangular n×n matrix (incl. diagonal) ↔ packed column-major lower entries.
+void unpack_lower(const double* p, int n, Eigen::MatrixXd& L) {
+  L.setZero(n, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) L(i, j) = *p++;
+}
+void pack_lower(const Eigen::MatrixXd& L, int n, double* p) {
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) *p++ = L(i, j);
+}
+// Strictly upper n×n matrix ↔ packed column-major strict-upper entries.
+void unpack_strict_upper(const double* p, int n, Eigen::MatrixXd& S) {
+  S.setZero(n, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < j; ++i) S(i, j) = *p++;
+}
+void pack_strict_upper(const Eigen::MatrixXd& S, int n, double* p) {
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < j; ++i) *p++ = S(i, j);
+}
+
+// Lower Cholesky factor of S with its eigenvalues clamped to at least `floor` (S symmetrised first).
+Eigen::MatrixXd chol_clamped(const Eigen::MatrixXd& S, double floor) {
+  Eigen::MatrixXd Ss = 0.5 * (S + S.transpose());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Ss);
+  Eigen::VectorXd ev = es.eigenvalues().cwiseMax(floor);
+  Eigen::MatrixXd R = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+  R = 0.5 * (R + R.transpose());
+  Eigen::LLT<Eigen::MatrixXd> llt(R);
+  return llt.matrixL();
+}
+
+// Largest eigenvalue of a symmetric matrix and its unit eigenvector.
+double lambda_max(const Eigen::MatrixXd& B, Eigen::VectorXd* v) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(B, v ? Eigen::ComputeEigenvectors : Eigen::EigenvaluesOnly);
+  const int n = static_cast<int>(B.rows());
+  if (v) *v = es.eigenvectors().col(n - 1);
+  return es.eigenvalues()(n - 1);
+}
+
+}  // namespace
+
+struct SedsProblem::Impl {
+  // One component, decoded from θ.
+  struct Comp {
+    double log_prior = 0;
+    Eigen::VectorXd mu;    // d
+    Eigen::MatrixXd L;     // lower factor: joint (D×D) for Likelihood+Constraint/Lyapunov, else L_ξ (d×d)
+    Eigen::MatrixXd M, S, N;  // Parametrised factors (N: likelihood only)
+    Eigen::MatrixXd A;     // d×d
+    Eigen::MatrixXd Sx, Sx_inv;  // d×d position covariance and its inverse
+    Eigen::MatrixXd Sig;   // D×D covariance used in the cost (joint or position)
+    Eigen::VectorXd m;     // D mean used in the cost
+  };
+
+  int d = 0, K = 0, D = 0, T = 0;
+  Objective obj = Objective::Likelihood;
+  StabilityMode mode = StabilityMode::Constraint;
+  double margin = 1e-4, eps = 1e-6, epsA = 5e-5;
+  // Layout of θ: K blocks of nc values, then the global Lyapunov Q.
+  int nc = 0, off_L = 0, off_M = 0, off_S = 0, off_N = 0, off_A = 0, off_Q = 0, n = 0;
+  bool joint_chol = false;  // Likelihood with the full joint Cholesky
+  // Data.
+  Eigen::MatrixXd X, V, Z;  // d×T, d×T, D×T (Z = [X; V] for Likelihood, = X for Mse)
+  Eigen::VectorXd target;
+  double scale = 1.0;
+  std::string units, frame;
+  // Workspace.
+  std::vector<Comp> comps;
+  Eigen::MatrixXd P, Q, P0;
+  Eigen::MatrixXd logw, resp;  // K×T
+  Eigen::RowVectorXd colmax, colsum, cbar;
+  Eigen::MatrixXd Zc, Y, W;    // D×T
+  std::vector<Eigen::MatrixXd> AX;  // K of d×T (Mse)
+  Eigen::MatrixXd F, E;        // d×T
+  Eigen::MatrixXd coef;        // K×T
+
+  void layout() {
+    nc = 1 + d;
+    off_L = nc;
+    const bool lik = obj == Objective::Likelihood;
+    const bool par = mode == StabilityMode::Parametrised;
+    joint_chol = lik && !par;
+    if (joint_chol) {
+      nc += tri(2 * d);
+    } else {
+      nc += tri(d);
+      if (par) {
+        off_M = nc; nc += tri(d);
+        off_S = nc; nc += d * (d - 1) / 2;
+        if (lik) { off_N = nc; nc += tri(d); }
+      } else {
+        off_A = nc; nc += d * d;
+      }
+    }
+    off_Q = K * nc;
+    n = off_Q + (mode == StabilityMode::Lyapunov ? tri(d) : 0);
+    D = lik ? 2 * d : d;
+  }
+
+  void decode(const Eigen::VectorXd& th, std::vector<Comp>& cs, Eigen::MatrixXd& Pout) const {
+    cs.resize(K);
+    double wmax = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < K; ++k) wmax = std::max(wmax, th[k * nc]);
+    double s = 0;
+    for (int k = 0; k < K; ++k) s += std::exp(th[k * nc] - wmax);
+    const double lse = wmax + std::log(s);
+    const Eigen::MatrixXd Id = Eigen::MatrixXd::Identity(d, d);
+    for (int k = 0; k < K; ++k) {
+      const double* p = th.data() + k * nc;
+      Comp& c = cs[k];
+      c.log_prior = p[0] - lse;
+      c.mu = Eigen::Map<const Eigen::VectorXd>(p + 1, d);
+      if (joint_chol) {
+        unpack_lower(p + off_L, D, c.L);
+        c.Sig.noalias() = c.L * c.L.transpose();
+        c.Sig.diagonal().array() += eps;
+        c.Sx = c.Sig.topLeftCorner(d, d);
+        c.Sx_inv = c.Sx.llt().solve(Id);
+        c.A.noalias() = c.Sig.bottomLeftCorner(d, d) * c.Sx_inv;
+      } else {
+        unpack_lower(p + off_L, d, c.L);
+        c.Sx.noalias() = c.L * c.L.transpose();
+        c.Sx.diagonal().array() += eps;
+        c.Sx_inv = c.Sx.llt().solve(Id);
+        if (mode == StabilityMode::Parametrised) {
+          unpack_lower(p + off_M, d, c.M);
+          unpack_strict_upper(p + off_S, d, c.S);
+          c.A.noalias() = -(c.M * c.M.transpose());
+          c.A.diagonal().array() -= epsA;
+          c.A += c.S - c.S.transpose();
+        } else {
+          c.A = Eigen::Map<const Eigen::MatrixXd>(p + off_A, d, d);
+        }
+        if (obj == Objective::Likelihood) {  // Parametrised likelihood: build the joint
+          unpack_lower(p + off_N, d, c.N);
+          c.Sig.resize(D, D);
+          c.Sig.topLeftCorner(d, d) = c.Sx;
+          c.Sig.bottomLeftCorner(d, d).noalias() = c.A * c.Sx;
+          c.Sig.topRightCorner(d, d) = c.Sig.bottomLeftCorner(d, d).transpose();
+          c.Sig.bottomRightCorner(d, d).noalias() = c.Sig.bottomLeftCorner(d, d) * c.A.transpose();
+          c.Sig.bottomRightCorner(d, d).noalias() += c.N * c.N.transpose();
+          c.Sig.bottomRightCorner(d, d).diagonal().array() += eps;
+        } else {
+          c.Sig = c.Sx;
+        }
+      }
+      c.m.resize(D);
+      c.m.head(d) = c.mu;
+      if (D > d) c.m.tail(d).noalias() = c.A * c.mu;
+    }
+    if (mode == StabilityMode::Lyapunov) {
+      Eigen::MatrixXd Qm;
+      unpack_lower(th.data() + off_Q, d, Qm);
+      Eigen::MatrixXd P0m = Qm * Qm.transpose();
+      P0m.diagonal().array() += eps;
+      Pout = (d / P0m.trace()) * P0m;
+    } else {
+      Pout = Eigen::MatrixXd::Identity(d, d);
+    }
+  }
+
+  // Chain rule from the "natural" gradients of component k — w.r.t. the cost mean m (D: g_m), the cost
+  // covariance Sig (D×D, symmetric: G) and A (d×d: gA) — to its parameters (μ and factor entries).
+  void backprop(const Comp& c, const Eigen::VectorXd& g_m, const Eigen::MatrixXd& G, const Eigen::MatrixXd& gA_in,
+                double* out) const {
+    Eigen::VectorXd gmu = g_m.head(d);
+    Eigen::MatrixXd gA = gA_in;
+    if (D > d) {
+      const Eigen::VectorXd gmv = g_m.tail(d);
+      gmu.noalias() += c.A.transpose() * gmv;
+      gA.noalias() += gmv * c.mu.transpose();
+    }
+    Eigen::Map<Eigen::VectorXd>(out + 1, d) = gmu;
+    if (joint_chol) {
+      Eigen::MatrixXd H = G;
+      const Eigen::MatrixXd gAS = gA * c.Sx_inv;
+      H.bottomLeftCorner(d, d) += gAS;
+      H.topLeftCorner(d, d).noalias() -= c.A.transpose() * gAS;
+      const Eigen::MatrixXd dL = (H + H.transpose()) * c.L;
+      pack_lower(dL, D, out + off_L);
+      return;
+    }
+    Eigen::MatrixXd Hx;
+    if (obj == Objective::Likelihood) {  // Parametrised likelihood
+      const Eigen::MatrixXd Gxx = G.topLeftCorner(d, d), Gvx = G.bottomLeftCorner(d, d),
+                            Gvv = G.bottomRightCorner(d, d);
+      gA.noalias() += 2.0 * Gvx * c.Sx;
+      gA.noalias() += 2.0 * Gvv * c.A * c.Sx;
+      Hx = Gxx;
+      Hx.noalias() += 2.0 * c.A.transpose() * Gvx;
+      Hx.noalias() += c.A.transpose() * Gvv * c.A;
+      const Eigen::MatrixXd dN = (Gvv + Gvv.transpose()) * c.N;
+      pack_lower(dN, d, out + off_N);
+    } else {
+      Hx = G;
+    }
+    const Eigen::MatrixXd dL = (Hx + Hx.transpose()) * c.L;
+    pack_lower(dL, d, out + off_L);
+    if (mode == StabilityMode::Parametrised) {
+      const Eigen::MatrixXd dM = -(gA + gA.transpose()) * c.M;
+      pack_lower(dM, d, out + off_M);
+      const Eigen::MatrixXd dS = gA - gA.transpose();
+      pack_strict_upper(dS, d, out + off_S);
+    } else {
+      Eigen::Map<Eigen::MatrixXd>(out + off_A, d, d) = gA;
+    }
+  }
+
+  double evaluate(const Eigen::VectorXd& th, Eigen::VectorXd* grad) {
+    decode(th, comps, P);
+    const Eigen::MatrixXd IdD = Eigen::MatrixXd::Identity(D, D);
+    // Log-weights a_kt = log π_k + log N(z_t; m_k, Σ_k).
+    for (int k = 0; k < K; ++k) {
+      const Comp& c = comps[k];
+      Eigen::LLT<Eigen::MatrixXd> llt(c.Sig);
+      if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+      const Eigen::MatrixXd& Lc = llt.matrixLLT();
+      double logdet = 0;
+      for (int i = 0; i < D; ++i) logdet += 2.0 * std::log(Lc(i, i));
+      Y = Z.colwise() - c.m;
+      llt.matrixL().solveInPlace(Y);
+      logw.row(k) = (-0.5) * Y.colwise().squaredNorm();
+      logw.row(k).array() += c.log_prior - 0.5 * logdet - 0.5 * D * kLog2Pi;
+    }
+    colmax = logw.colwise().maxCoeff();
+    resp = (logw.rowwise() - colmax).array().exp();
+    colsum = resp.colwise().sum();
+    const double invT = 1.0 / T;
+    if (obj == Objective::Likelihood) {
+      const double J = -(colmax.sum() + colsum.array().log().sum()) * invT;
+      if (!grad) return J;
+      grad->setZero(n);
+      resp.array().rowwise() /= colsum.array();  // responsibilities γ_kt
+      Eigen::VectorXd g_m(D);
+      Eigen::MatrixXd G(D, D), Sk(D, D), Sinv(D, D);
+      const Eigen::MatrixXd gA0 = Eigen::MatrixXd::Zero(d, d);
+      for (int k = 0; k < K; ++k) {
+        const Comp& c = comps[k];
+        const double nk = resp.row(k).sum();
+        double* out = grad->data() + k * nc;
+        out[0] = std::exp(c.log_prior) - nk * invT;
+        Sinv = c.Sig.llt().solve(IdD);
+        Zc = Z.colwise() - c.m;
+        W = Zc.array().rowwise() * resp.row(k).array();
+        g_m.noalias() = W.rowwise().sum();
+        g_m = (-invT) * (Sinv * g_m);
+        Sk.noalias() = W * Zc.transpose();
+        G.noalias() = Sinv * Sk * Sinv;
+        G -= nk * Sinv;
+        G *= -0.5 * invT;
+        backprop(c, g_m, G, gA0, out);
+      }
+      return J;
+    }
+    // MSE: h = softmax(a); f_t = Σ_k h_kt A_k x_t.
+    resp.array().rowwise() /= colsum.array();
+    F.setZero();
+    for (int k = 0; k < K; ++k) {
+      AX[k].noalias() = comps[k].A * X;
+      F.array() += AX[k].array().rowwise() * resp.row(k).array();
+    }
+    E = F - V;
+    const double J = 0.5 * invT * E.squaredNorm();
+    if (!grad) return J;
+    grad->setZero(n);
+    for (int k = 0; k < K; ++k) coef.row(k) = (E.array() * AX[k].array()).colwise().sum() * invT;
+    cbar = (coef.array() * resp.array()).colwise().sum();
+    coef = (coef.rowwise() - cbar).cwiseProduct(resp);  // β_kt = ∂J/∂a_kt
+    Eigen::VectorXd g_m(d);
+    Eigen::MatrixXd G(d, d), Sk(d, d), gA(d, d);
+    for (int k = 0; k < K; ++k) {
+      const Comp& c = comps[k];
+      double* out = grad->data() + k * nc;
+      const double bk = coef.row(k).sum();
+      out[0] = bk;
+      W = E.array().rowwise() * resp.row(k).array();
+      gA.noalias() = invT * (W * X.transpose());
+      Zc = X.colwise() - c.mu;
+      W = Zc.array().rowwise() * coef.row(k).array();
+      g_m.noalias() = c.Sx_inv * W.rowwise().sum();
+      Sk.noalias() = W * Zc.transpose();
+      G.noalias() = c.Sx_inv * Sk * c.Sx_inv;
+      G -= bk * c.Sx_inv;
+      G *= 0.5;
+      backprop(c, g_m, G, gA, out);
+    }
+    return J;
+  }
+
+  // Stability matrix of component k: A + Aᵀ or AᵀP + PA.
+  Eigen::MatrixXd stab_matrix(const Comp& c, const Eigen::MatrixXd& Pm) const {
+    if (mode == StabilityMode::Lyapunov) {
+      Eigen::MatrixXd B = c.A.transpose() * Pm;
+      return B + B.transpose();
+    }
+    return c.A + c.A.transpose();
+  }
+
+  void constraints(const Eigen::VectorXd& th, Eigen::VectorXd& cval, Eigen::MatrixXd* jac) const {
+    const int m = mode == StabilityMode::Parametrised ? 0 : K;
+    cval.resize(m);
+    if (jac) jac->setZero(m, n);
+    if (m == 0) return;
+    std::vector<Comp> cs;
+    Eigen::MatrixXd Pm;
+    decode(th, cs, Pm);
+    Eigen::VectorXd v;
+    const Eigen::VectorXd g_m0 = Eigen::VectorXd::Zero(D);
+    const Eigen::MatrixXd G0 = Eigen::MatrixXd::Zero(D, D);
+    Eigen::MatrixXd Qm, P0m;
+    double tau = 1.0;
+    if (mode == StabilityMode::Lyapunov) {
+      unpack_lower(th.data() + off_Q, d, Qm);
+      P0m = Qm * Qm.transpose();
+      P0m.diagonal().array() += eps;
+      tau = P0m.trace();
+    }
+    for (int k = 0; k < K; ++k) {
+      const Comp& c = cs[k];
+      const Eigen::MatrixXd B = stab_matrix(c, Pm);
+      cval[k] = lambda_max(B, jac ? &v : nullptr) + margin;
+      if (!jac) continue;
+      Eigen::VectorXd row = Eigen::VectorXd::Zero(n);
+      Eigen::MatrixXd gA;
+      if (mode == StabilityMode::Lyapunov) {
+        gA = 2.0 * Pm * v * v.transpose();
+        const Eigen::VectorXd Av = c.A * v;
+        const Eigen::MatrixXd gP = 2.0 * v * Av.transpose();
+        Eigen::MatrixXd H = (d / tau) * gP;
+        H.diagonal().array() -= (d / (tau * tau)) * gP.cwiseProduct(P0m).sum();
+        const Eigen::MatrixXd dQ = (H + H.transpose()) * Qm;
+        pack_lower(dQ, d, row.data() + off_Q);
+      } else {
+        gA = 2.0 * v * v.transpose();
+      }
+      backprop(c, g_m0, G0, gA, row.data() + k * nc);
+      row[k * nc] = 0.0;
+      jac->row(k) = row.transpose();
+    }
+  }
+};
+
+SedsProblem::SedsProblem(const TrainingSet& data, Objective objective, StabilityMode mode, int k, double margin,
+                         double eps)
+    : impl_(std::make_unique<Impl>()) {
+  const int d = data.dim(), T = data.size();
+  if (d < 1 || T < 1)
+    throw Error("SEDS: empty training set (d = " + std::to_string(d) + ", T = " + std::to_string(T) + ")");
+  if (data.xd.rows() != d || data.xd.cols() != T)
+    throw Error("SEDS: training velocities are " + std::to_string(data.xd.rows()) + "×" +
+                std::to_string(data.xd.cols()) + ", positions " + std::to_string(d) + "×" + std::to_string(T));
+  if (!data.x.allFinite() || !data.xd.allFinite()) throw Error("SEDS: training set contains NaN or Inf");
+  if (k < 1) throw Error("SEDS: number of components K = " + std::to_string(k) + " must be ≥ 1");
+  if (!(margin > 0) || !(eps > 0)) throw Error("SEDS: margin and covariance regularisation must be > 0");
+  Impl& I = *impl_;
+  I.d = d; I.K = k; I.T = T; I.obj = objective; I.mode = mode; I.margin = margin; I.eps = eps;
+  I.epsA = 0.5 * margin;
+  I.layout();
+  I.X = data.x; I.V = data.xd;
+  if (objective == Objective::Likelihood) {
+    I.Z.resize(2 * d, T);
+    I.Z << data.x, data.xd;
+  } else {
+    I.Z = data.x;
+  }
+  I.target = data.target; I.scale = data.scale; I.units = data.units; I.frame = data.frame;
+  I.logw.resize(k, T); I.resp.resize(k, T); I.coef.resize(k, T);
+  I.Zc.resize(I.D, T); I.Y.resize(I.D, T); I.W.resize(I.D, T);
+  I.F.resize(d, T); I.E.resize(d, T);
+  if (objective == Objective::Mse) I.AX.assign(k, Eigen::MatrixXd(d, T));
+}
+SedsProblem::~SedsProblem() = default;
+SedsProblem::SedsProblem(SedsProblem&&) noexcept = default;
+SedsProblem& SedsProblem::operator=(SedsProblem&&) noexcept = default;
+
+int SedsProblem::num_parameters() const { return impl_->n; }
+int SedsProblem::num_constraints() const { return impl_->mode == StabilityMode::Parametrised ? 0 : impl_->K; }
+int SedsProblem::k() const { return impl_->K; }
+int SedsProblem::dim() const { return impl_->d; }
+Objective SedsProblem::objective() const { return impl_->obj; }
+StabilityMode SedsProblem::mode() const { return impl_->mode; }
+
+Eigen::VectorXd SedsProblem::pack(const Gmm& g, const Eigen::MatrixXd& Pin) const {
+  const Impl& I = *impl_;
+  const int d = I.d;
+  if (g.dim() != 2 * d || g.k() != I.K || static_cast<int>(g.covs.size()) != I.K || g.priors.size() != I.K)
+    throw Error("SEDS: initial GMM must have K = " + std::to_string(I.K) + " components over [x; xd] of dimension " +
+                std::to_string(2 * d) + " (got K = " + std::to_string(g.k()) + ", dimension " +
+                std::to_string(g.dim()) + ")");
+  Eigen::VectorXd th = Eigen::VectorXd::Zero(I.n);
+  const double floor = 1e-3 * I.eps;
+  for (int k = 0; k < I.K; ++k) {
+    double* p = th.data() + k * I.nc;
+    if (!(g.priors[k] > 0)) throw Error("SEDS: initial GMM prior " + std::to_string(k) + " is not positive");
+    p[0] = std::log(g.priors[k]);
+    Eigen::Map<Eigen::VectorXd>(p + 1, d) = g.means.col(k).head(d);
+    const Eigen::MatrixXd& S = g.covs[k];
+    if (S.rows() != 2 * d || S.cols() != 2 * d || !S.allFinite())
+      throw Error("SEDS: initial GMM covariance " + std::to_string(k) + " is not a finite " + std::to_string(2 * d) +
+                  "×" + std::to_string(2 * d) + " matrix");
+    Eigen::MatrixXd Sreg = S;
+    Sreg.diagonal().array() -= I.eps;
+    if (I.joint_chol) {
+      pack_lower(chol_clamped(Sreg, floor), 2 * d, p + I.off_L);
+      continue;
+    }
+    const Eigen::MatrixXd Sx = S.topLeftCorner(d, d);
+    const Eigen::MatrixXd A = S.bottomLeftCorner(d, d) * Sx.inverse();
+    pack_lower(chol_clamped(Sreg.topLeftCorner(d, d), floor), d, p + I.off_L);
+    if (I.mode == StabilityMode::Parametrised) {
+      Eigen::MatrixXd C = -0.5 * (A + A.transpose());
+      C.diagonal().array() -= I.epsA;
+      pack_lower(chol_clamped(C, 1e-12), d, p + I.off_M);
+      const Eigen::MatrixXd Sk = 0.5 * (A - A.transpose());
+      pack_strict_upper(Sk, d, p + I.off_S);
+      if (I.obj == Objective::Likelihood) {
+        Eigen::MatrixXd R = S.bottomRightCorner(d, d) - A * S.topRightCorner(d, d);
+        R.diagonal().array() -= I.eps;
+        pack_lower(chol_clamped(R, floor), d, p + I.off_N);
+      }
+    } else {
+      Eigen::Map<Eigen::MatrixXd>(p + I.off_A, d, d) = A;
+    }
+  }
+  if (I.mode == StabilityMode::Lyapunov) {
+    Eigen::MatrixXd Pm = Pin.size() ? Pin : Eigen::MatrixXd::Identity(d, d);
+    if (Pm.rows() != d || Pm.cols() != d) throw Error("SEDS: Lyapunov P must be d×d");
+    Pm *= d / Pm.trace();
+    pack_lower(chol_clamped(Pm, 1e-9), d, th.data() + I.off_Q);
+  }
+  return th;
+}
+
+double SedsProblem::evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) {
+  if (theta.size() != impl_->n) throw Error("SEDS: parameter vector has the wrong size");
+  return impl_->evaluate(theta, grad);
+}
+
+void SedsProblem::constraints(const Eigen::VectorXd& theta, Eigen::VectorXd& c, Eigen::MatrixXd* jac) const {
+  if (theta.size() != impl_->n) throw Error("SEDS: parameter vector has the wrong size");
+  impl_->constraints(theta, c, jac);
+}
+
+double SedsProblem::stability_margin(const Eigen::VectorXd& theta) const {
+  std::vector<Impl::Comp> cs;
+  Eigen::MatrixXd Pm;
+  impl_->decode(theta, cs, Pm);
+  double worst = -std::numeric_limits<double>::infinity();
+  for (const auto& c : cs) {
+    if (!c.A.allFinite()) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, lambda_max(impl_->stab_matrix(c, Pm), nullptr));
+  }
+  return worst;
+}
+
+DsModel SedsProblem::to_model(const Eigen::VectorXd& theta) const {
+  const Impl& I = *impl_;
+  std::vector<Impl::Comp> cs;
+  Eigen::MatrixXd Pm;
+  I.decode(theta, cs, Pm);
+  DsModel m;
+  m.d = I.d;
+  m.priors.resize(I.K);
+  m.mu.resize(I.d, I.K);
+  for (int k = 0; k < I.K; ++k) {
+    m.priors[k] = std::exp(cs[k].log_prior);
+    m.mu.col(k) = cs[k].mu;
+    m.sigma.push_back(cs[k].Sx);
+    m.A.push_back(cs[k].A);
+  }
+  m.P = Pm;
+  m.target = I.target;
+  m.scale = I.scale;
+  m.units = I.units;
+  m.frame = I.frame;
+  m.objective = I.obj;
+  m.stability = I.mode;
+  m.stability_margin = stability_margin(theta);
+  return m;
+}
+
+Gmm SedsProblem::to_joint(const Eigen::VectorXd& theta) const {
+  const Impl& I = *impl_;
+  const int d = I.d;
+  std::vector<Impl::Comp> cs;
+  Eigen::MatrixXd Pm;
+  I.decode(theta, cs, Pm);
+  Gmm g;
+  g.priors.resize(I.K);
+  g.means.resize(2 * d, I.K);
+  for (int k = 0; k < I.K; ++k) {
+    const auto& c = cs[k];
+    g.priors[k] = std::exp(c.log_prior);
+    g.means.col(k).head(d) = c.mu;
+    g.means.col(k).tail(d) = c.A * c.mu;
+    if (I.obj == Objective::Likelihood) {
+      g.covs.push_back(c.Sig);
+    } else {
+      Eigen::MatrixXd S(2 * d, 2 * d);
+      S.topLeftCorner(d, d) = c.Sx;
+      S.bottomLeftCorner(d, d) = c.A * c.Sx;
+      S.topRightCorner(d, d) = S.bottomLeftCorner(d, d).transpose();
+      S.bottomRightCorner(d, d) = c.A * c.Sx * c.A.transpose();
+      S.bottomRightCorner(d, d).diagonal().array() += I.eps;
+      g.covs.push_back(S);
+    }
+  }
+  return g;
+}
+
+}  // namespace pbd::seds

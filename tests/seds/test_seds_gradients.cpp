@@ -1,0 +1,183 @@
+// Exact gradients of the SEDS costs and constraints against central finite differences, at random points.
+#include "pbd/seds/seds.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace {
+
+using namespace pbd::seds;
+
+TrainingSet random_data(int d, int T, std::mt19937_64& rng) {
+  std::normal_distribution<double> N01;
+  TrainingSet ts;
+  ts.x.resize(d, T);
+  ts.xd.resize(d, T);
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < d; ++i) {
+      ts.x(i, t) = 0.6 * N01(rng);
+      ts.xd(i, t) = -0.8 * ts.x(i, t) + 0.3 * N01(rng);
+    }
+  ts.lengths = {T};
+  ts.target = Eigen::VectorXd::Zero(d);
+  return ts;
+}
+
+// A random point of θ around a plausible model (random GMM, then random perturbation of every entry).
+Eigen::VectorXd random_theta(const SedsProblem& p, std::mt19937_64& rng) {
+  const int d = p.dim(), K = p.k();
+  std::normal_distribution<double> N01;
+  std::uniform_real_distribution<double> U(0.2, 1.0);
+  Gmm g;
+  g.priors.resize(K);
+  g.means.resize(2 * d, K);
+  for (int k = 0; k < K; ++k) {
+    g.priors[k] = U(rng);
+    for (int i = 0; i < 2 * d; ++i) g.means(i, k) = 0.5 * N01(rng);
+    Eigen::MatrixXd B(2 * d, 2 * d);
+    for (int i = 0; i < 2 * d; ++i)
+      for (int j = 0; j < 2 * d; ++j) B(i, j) = 0.3 * N01(rng);
+    Eigen::MatrixXd S = B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(2 * d, 2 * d);
+    g.covs.push_back(S);
+  }
+  g.priors /= g.priors.sum();
+  Eigen::MatrixXd P = Eigen::MatrixXd::Identity(d, d);
+  P(0, d - 1) += 0.2;
+  P(d - 1, 0) += 0.2;
+  Eigen::VectorXd th = p.pack(g, P);
+  for (int i = 0; i < th.size(); ++i) th[i] += 0.05 * N01(rng);
+  return th;
+}
+
+double rel_err(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return (a - b).norm() / std::max(1e-12, std::max(a.norm(), b.norm()));
+}
+
+struct Case {
+  Objective obj;
+  StabilityMode mode;
+  int d;
+};
+
+class SedsGradient : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SedsGradient, CostMatchesCentralDifferences) {
+  const Case c = GetParam();
+  std::mt19937_64 rng(1000 + 10 * c.d + static_cast<int>(c.mode) + 5 * static_cast<int>(c.obj));
+  const TrainingSet ts = random_data(c.d, 120, rng);
+  SedsProblem p(ts, c.obj, c.mode, 3);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd th = random_theta(p, rng);
+    Eigen::VectorXd g;
+    const double J = p.evaluate(th, &g);
+    ASSERT_TRUE(std::isfinite(J));
+    EXPECT_NEAR(J, p.evaluate(th), 1e-12 * std::max(1.0, std::abs(J)));
+    Eigen::VectorXd fd(th.size());
+    for (int i = 0; i < th.size(); ++i) {
+      const double h = 1e-6 * std::max(1.0, std::abs(th[i]));
+      Eigen::VectorXd tp = th, tm = th;
+      tp[i] += h;
+      tm[i] -= h;
+      fd[i] = (p.evaluate(tp) - p.evaluate(tm)) / (2 * h);
+    }
+    EXPECT_GT(g.norm(), 1e-6);
+    EXPECT_LT(rel_err(g, fd), 1e-5) << "trial " << trial;
+    // The priors (logits) on their own.
+    Eigen::VectorXd gw(p.k()), fw(p.k());
+    const int nc = (p.num_parameters() - (c.mode == StabilityMode::Lyapunov ? c.d * (c.d + 1) / 2 : 0)) / p.k();
+    for (int k = 0; k < p.k(); ++k) {
+      gw[k] = g[k * nc];
+      fw[k] = fd[k * nc];
+    }
+    EXPECT_LT(rel_err(gw, fw), 1e-5) << "prior logits, trial " << trial;
+  }
+}
+
+TEST_P(SedsGradient, ConstraintJacobianMatchesCentralDifferences) {
+  const Case c = GetParam();
+  std::mt19937_64 rng(2000 + 10 * c.d + static_cast<int>(c.mode) + 5 * static_cast<int>(c.obj));
+  const TrainingSet ts = random_data(c.d, 30, rng);
+  SedsProblem p(ts, c.obj, c.mode, 3);
+  if (p.num_constraints() == 0) {
+    // Parametrised: stable by construction at any θ.
+    for (int trial = 0; trial < 5; ++trial) EXPECT_LT(p.stability_margin(random_theta(p, rng)), -1e-4 + 1e-12);
+    return;
+  }
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd th = random_theta(p, rng);
+    Eigen::VectorXd cv;
+    Eigen::MatrixXd J;
+    p.constraints(th, cv, &J);
+    ASSERT_EQ(cv.size(), p.k());
+    Eigen::MatrixXd fd(cv.size(), th.size());
+    for (int i = 0; i < th.size(); ++i) {
+      const double h = 1e-6 * std::max(1.0, std::abs(th[i]));
+      Eigen::VectorXd tp = th, tm = th, cp, cm;
+      tp[i] += h;
+      tm[i] -= h;
+      p.constraints(tp, cp);
+      p.constraints(tm, cm);
+      fd.col(i) = (cp - cm) / (2 * h);
+    }
+    for (int k = 0; k < cv.size(); ++k)
+      EXPECT_LT(rel_err(J.row(k).transpose(), fd.row(k).transpose()), 1e-5) << "constraint " << k << " trial " << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AllParametrisations, SedsGradient,
+    ::testing::Values(Case{Objective::Likelihood, StabilityMode::Constraint, 2},
+                      Case{Objective::Likelihood, StabilityMode::Constraint, 3},
+                      Case{Objective::Likelihood, StabilityMode::Parametrised, 2},
+                      Case{Objective::Likelihood, StabilityMode::Parametrised, 3},
+                      Case{Objective::Likelihood, StabilityMode::Lyapunov, 2},
+                      Case{Objective::Likelihood, StabilityMode::Lyapunov, 3},
+                      Case{Objective::Mse, StabilityMode::Constraint, 2},
+                      Case{Objective::Mse, StabilityMode::Constraint, 3},
+                      Case{Objective::Mse, StabilityMode::Parametrised, 2},
+                      Case{Objective::Mse, StabilityMode::Parametrised, 3},
+                      Case{Objective::Mse, StabilityMode::Lyapunov, 2},
+                      Case{Objective::Mse, StabilityMode::Lyapunov, 3}),
+    [](const ::testing::TestParamInfo<Case>& i) {
+      const char* o = i.param.obj == Objective::Likelihood ? "Likelihood" : "Mse";
+      const char* m = i.param.mode == StabilityMode::Constraint     ? "Constraint"
+                      : i.param.mode == StabilityMode::Parametrised ? "Parametrised"
+                                                                    : "Lyapunov";
+      return std::string(o) + m + "D" + std::to_string(i.param.d);
+    });
+
+TEST(SedsProblem, PackUnpackRoundTripKeepsTheModel) {
+  std::mt19937_64 rng(7);
+  const TrainingSet ts = random_data(2, 20, rng);
+  for (auto obj : {Objective::Likelihood, Objective::Mse})
+    for (auto mode : {StabilityMode::Constraint, StabilityMode::Lyapunov}) {
+      SedsProblem p(ts, obj, mode, 2);
+      const Eigen::VectorXd th = random_theta(p, rng);
+      const Gmm g = p.to_joint(th);
+      const Eigen::VectorXd th2 = p.pack(g, p.to_model(th).P);
+      const DsModel a = p.to_model(th), b = p.to_model(th2);
+      for (int k = 0; k < 2; ++k) {
+        EXPECT_LT((a.A[k] - b.A[k]).norm(), 1e-6);
+        EXPECT_LT((a.sigma[k] - b.sigma[k]).norm(), 1e-6);
+        EXPECT_NEAR(a.priors[k], b.priors[k], 1e-12);
+      }
+      EXPECT_LT((a.P - b.P).norm(), 1e-6);
+    }
+}
+
+TEST(SedsProblem, RejectsBadSetup) {
+  TrainingSet ts;
+  EXPECT_THROW(SedsProblem(ts, Objective::Mse, StabilityMode::Constraint, 2), Error);
+  std::mt19937_64 rng(3);
+  ts = random_data(2, 10, rng);
+  EXPECT_THROW(SedsProblem(ts, Objective::Mse, StabilityMode::Constraint, 0), Error);
+  SedsProblem p(ts, Objective::Mse, StabilityMode::Constraint, 2);
+  Gmm wrong;
+  wrong.priors = Eigen::VectorXd::Constant(2, 0.5);
+  wrong.means = Eigen::MatrixXd::Zero(2, 2);  // dimension d instead of 2d
+  wrong.covs = {Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd::Identity(2, 2)};
+  EXPECT_THROW(p.pack(wrong), Error);
+}
+
+}  // namespace
