@@ -1,0 +1,201 @@
+// Tests of the dynamical-system evaluator and reproduction.
+#include "pbd/seds/ds.hpp"
+#include "pbd/seds/synthetic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace pbd::seds;
+
+namespace {
+
+DsModel random_model(int d, int K, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.2, 1.0);
+  DsModel m;
+  m.name = "rand";
+  m.d = d;
+  m.priors.resize(K);
+  m.mu.resize(d, K);
+  for (int k = 0; k < K; ++k) {
+    m.priors(k) = u(rng);
+    for (int i = 0; i < d; ++i) m.mu(i, k) = n(rng);
+    Eigen::MatrixXd L(d, d);
+    for (int i = 0; i < d * d; ++i) L(i) = 0.5 * n(rng);
+    m.sigma.push_back(L * L.transpose() + 0.2 * Eigen::MatrixXd::Identity(d, d));
+    Eigen::MatrixXd M(d, d), S(d, d);
+    for (int i = 0; i < d * d; ++i) { M(i) = 0.5 * n(rng); S(i) = 0.5 * n(rng); }
+    m.A.push_back(-(M * M.transpose() + 0.1 * Eigen::MatrixXd::Identity(d, d)) + (S - S.transpose()));
+  }
+  m.priors /= m.priors.sum();
+  m.P = Eigen::MatrixXd::Identity(d, d);
+  m.target = Eigen::VectorXd::LinSpaced(d, 0.5, -0.5);
+  m.scale = 2.0;
+  return m;
+}
+
+}  // namespace
+
+TEST(Ds, SingleComponentIsLinear) {
+  DsModel m = random_model(3, 1, 1);
+  const DsEvaluator ds(m);
+  const Eigen::Vector3d x(1.0, -2.0, 0.3);
+  const Eigen::VectorXd f = ds(x);
+  const Eigen::VectorXd expect = m.scale * m.A[0] * ((x - m.target) / m.scale);
+  EXPECT_LT((f - expect).norm(), 1e-13);
+  EXPECT_LT((ds.jacobian(x) - m.A[0]).norm(), 1e-13);
+  // f at the target is zero
+  EXPECT_LT(ds(m.target).norm(), 1e-15);
+}
+
+TEST(Ds, MatchesDirectFormulaAllDims) {
+  for (int d = 1; d <= 7; ++d) {
+    const DsModel m = random_model(d, 4, 10 + d);
+    const DsEvaluator ds(m);
+    std::mt19937_64 rng(d);
+    std::normal_distribution<double> n(0.0, 1.0);
+    for (int trial = 0; trial < 5; ++trial) {
+      Eigen::VectorXd x(d);
+      for (int i = 0; i < d; ++i) x(i) = 2.0 * n(rng);
+      const Eigen::VectorXd xn = (x - m.target) / m.scale;
+      Eigen::VectorXd w(4), f = Eigen::VectorXd::Zero(d);
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::VectorXd df = xn - m.mu.col(k);
+        w(k) = m.priors(k) * std::exp(-0.5 * df.dot(m.sigma[k].inverse() * df)) /
+               std::sqrt(std::pow(2 * M_PI, d) * m.sigma[k].determinant());
+      }
+      w /= w.sum();
+      for (int k = 0; k < 4; ++k) f += w(k) * m.A[k] * xn;
+      f *= m.scale;
+      EXPECT_LT((ds(x) - f).norm(), 1e-12 * (1 + f.norm())) << "d=" << d;
+      Eigen::VectorXd h(4);
+      ds.gating(x, h);
+      EXPECT_LT((h - w).norm(), 1e-12);
+    }
+  }
+}
+
+TEST(Ds, JacobianMatchesFiniteDifferences) {
+  for (int d = 1; d <= 7; ++d) {
+    const DsModel m = random_model(d, 5, 100 + d);
+    const DsEvaluator ds(m);
+    std::mt19937_64 rng(d);
+    std::normal_distribution<double> n(0.0, 1.0);
+    Eigen::VectorXd x(d);
+    for (int i = 0; i < d; ++i) x(i) = n(rng);
+    const Eigen::MatrixXd J = ds.jacobian(x);
+    Eigen::MatrixXd Jfd(d, d);
+    const double h = 1e-6;
+    for (int i = 0; i < d; ++i) {
+      Eigen::VectorXd xp = x, xm = x;
+      xp(i) += h;
+      xm(i) -= h;
+      Jfd.col(i) = (ds(xp) - ds(xm)) / (2 * h);
+    }
+    EXPECT_LT((J - Jfd).norm(), 1e-6 * (1 + J.norm())) << "d=" << d;
+  }
+}
+
+TEST(Ds, FarFromAllGaussiansIsFinite) {
+  const DsModel m = random_model(2, 3, 7);
+  const DsEvaluator ds(m);
+  for (double r : {1e2, 1e4, 1e8, 1e12}) {
+    const Eigen::Vector2d x(r, -r);
+    const Eigen::VectorXd f = ds(x);
+    EXPECT_TRUE(f.allFinite()) << r;
+    EXPECT_TRUE(ds.jacobian(x).allFinite()) << r;
+    Eigen::VectorXd h(3);
+    ds.gating(x, h);
+    EXPECT_NEAR(h.sum(), 1.0, 1e-12);
+    // stable system: velocity points back towards the target
+    EXPECT_LT(f.dot(x - m.target), 0.0);
+  }
+}
+
+TEST(Ds, StabilityMarginAndValidation) {
+  DsModel m = random_model(3, 2, 3);
+  EXPECT_LT(stability_margin(m), 0.0);
+  const double expect = std::max(
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m.A[0] + m.A[0].transpose()).eigenvalues().maxCoeff(),
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m.A[1] + m.A[1].transpose()).eigenvalues().maxCoeff());
+  EXPECT_DOUBLE_EQ(stability_margin(m), expect);
+  DsModel u = m;
+  u.A[1] = Eigen::Matrix3d::Identity();
+  EXPECT_NEAR(stability_margin(u), 2.0, 1e-12);
+  // P-weighted
+  DsModel p = m;
+  p.P = Eigen::Vector3d(1.0, 2.0, 3.0).asDiagonal();
+  const Eigen::MatrixXd B = m.A[0].transpose() * p.P + p.P * m.A[0];
+  EXPECT_GE(stability_margin(p), Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(B).eigenvalues().maxCoeff() - 1e-12);
+  DsModel bad = m;
+  bad.sigma[0] = -Eigen::Matrix3d::Identity();
+  EXPECT_THROW(DsEvaluator{bad}, Error);
+  bad = m;
+  bad.target = Eigen::Vector2d::Zero();
+  EXPECT_THROW(DsEvaluator{bad}, Error);
+  bad = m;
+  bad.d = 8;
+  EXPECT_THROW(DsEvaluator{bad}, Error);
+  bad = m;
+  bad.scale = 0;
+  EXPECT_THROW(DsEvaluator{bad}, Error);
+}
+
+TEST(Ds, ReproduceLinearExactly) {
+  // one Gaussian, A from the synthetic generator: RK4 matches the exact solution
+  DsModel m;
+  m.d = 2;
+  m.priors = Eigen::VectorXd::Ones(1);
+  m.mu = Eigen::MatrixXd::Zero(2, 1);
+  m.sigma = {Eigen::Matrix2d::Identity()};
+  m.A = {default_stable_matrix(2)};
+  m.target = Eigen::Vector2d::Zero();
+  Eigen::MatrixXd starts(2, 1);
+  starts << 1.0, 0.5;
+  const DemoSet ref = make_linear_demos(m.A[0], starts, 101, 2.0);
+  const DsEvaluator ds(m);
+  const Trajectory tr = reproduce_on_grid(ds, starts.col(0), ref.demos[0].t, Integrator::Rk4);
+  EXPECT_LT((tr.x - ref.demos[0].pos).cwiseAbs().maxCoeff(), 1e-8);
+  const Trajectory te = reproduce_on_grid(ds, starts.col(0), ref.demos[0].t, Integrator::Euler);
+  EXPECT_LT((te.x - ref.demos[0].pos).cwiseAbs().maxCoeff(), 2e-2);
+  EXPECT_GT((te.x - ref.demos[0].pos).cwiseAbs().maxCoeff(), 1e-4);
+
+  ReproduceOptions o;
+  o.dt = 0.01;
+  o.max_time = 50;
+  o.tolerance = 1e-3;
+  const Trajectory c = reproduce(ds, starts.col(0), o);
+  EXPECT_TRUE(c.converged);
+  EXPECT_LT((c.x.rightCols(1) - m.target).norm(), 1e-3);
+  EXPECT_GT(c.time_to_converge, 1.0);
+  EXPECT_NEAR(c.t.back(), c.time_to_converge, 1e-12);
+  o.tolerance = 0;
+  o.max_time = 1.0;
+  const Trajectory nc = reproduce(ds, starts.col(0), o);
+  EXPECT_FALSE(nc.converged);
+  EXPECT_EQ(nc.t.size(), 101u);
+  o.dt = 0;
+  EXPECT_THROW(reproduce(ds, starts.col(0), o), Error);
+}
+
+TEST(Ds, MovedTargetShiftsTheAttractor) {
+  const DsModel m = random_model(3, 3, 21);
+  DsEvaluator ds(m);
+  const Eigen::Vector3d t2(5.0, -1.0, 2.0);
+  ASSERT_TRUE(ds.set_target(t2));
+  EXPECT_FALSE(ds.set_target(Eigen::Vector2d::Zero()));
+  EXPECT_EQ(ds.target(), Eigen::VectorXd(t2));
+  ReproduceOptions o;
+  o.max_time = 200;
+  o.tolerance = 1e-4;
+  const Trajectory tr = reproduce(ds, Eigen::Vector3d(0, 0, 0), o);
+  EXPECT_TRUE(tr.converged);
+  EXPECT_LT((tr.x.rightCols(1) - t2).norm(), 1e-4);
+  // translation invariance: f(x + Δ) with moved target equals f(x) with the original target
+  const DsEvaluator ds0(m);
+  const Eigen::Vector3d x(0.3, 0.2, -0.1);
+  EXPECT_LT((ds(x + t2 - m.target) - ds0(x)).norm(), 1e-12);
+}
