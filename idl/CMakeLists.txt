@@ -32,6 +32,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_pbd_idl_abs}
              ${CMAKE_CURRENT_SOURCE_DIR}/cmake/PbdIdlScan.cmake)
 set(PBD_IDL_TOPIC_TYPES ${PBD_IDL_TOPIC_TYPES} CACHE INTERNAL "IDL topic types (pbd::msg::X)")
 set(PBD_IDL_SOURCE_FILES ${_pbd_idl_abs} CACHE INTERNAL "IDL source files of the topic contract")
+set(PBD_IDL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}" CACHE INTERNAL "idl/ source folder")
 
 # --- build step: ONE fastddsgen call for all files (the JVM start is ~1 s) ------------------------------
 set(_gen_sources "")

@@ -1,5 +1,5 @@
 # pbd::idl_introspect — IDL subset parser + CDR decoder, no DDS dependency (powers `pbd echo`, the MCAP tools).
-add_library(pbd_idl_introspect SHARED src/parser.cpp src/decode.cpp include/pbd/idl/introspect.hpp)
+add_library(pbd_idl_introspect SHARED src/parser.cpp src/decode.cpp src/encode.cpp include/pbd/idl/introspect.hpp)
 add_library(pbd::idl_introspect ALIAS pbd_idl_introspect)
 set_target_properties(pbd_idl_introspect PROPERTIES EXPORT_NAME idl_introspect)
 target_include_directories(pbd_idl_introspect PUBLIC

@@ -12,8 +12,8 @@ namespace pbd::idl {
 
 const Value& Value::operator[](const std::string& member) const {
   if (tag != Tag::Struct) throw Error("value is not a struct (looking up member `" + member + "`)");
-  for (const auto& f : fields)
-    if (f.first == member) return f.second;
+  for (const auto& fld : fields)
+    if (fld.first == member) return fld.second;
   throw Error("struct `" + (type ? type->name : std::string("?")) + "` has no member `" + member + "`");
 }
 
@@ -27,8 +27,8 @@ const Value& Value::operator[](size_t index) const {
 
 const Value* Value::find(const std::string& member) const {
   if (tag != Tag::Struct) return nullptr;
-  for (const auto& f : fields)
-    if (f.first == member) return &f.second;
+  for (const auto& fld : fields)
+    if (fld.first == member) return &fld.second;
   return nullptr;
 }
 

@@ -171,6 +171,15 @@ Value decode(const Type& type, const std::vector<uint8_t>& bytes, const DecodeOp
 Value decode_body(const Type& type, const uint8_t* data, size_t size, bool little_endian,
                   const DecodeOptions& opt = {});
 
+/// A value of `type` with every field zero / empty / the first enumerator (arrays have their full size).
+Value default_value(const Type& type);
+
+/// Serializes a value tree (as decode() produces, or built by hand from default_value()) to a payload with
+/// the 4-byte encapsulation header, exactly as Fast CDR 1.0.26 writes it. Struct members are matched by
+/// name (all must be present); Value::count is ignored (items.size() is written). Throws Error naming the
+/// field path on a mismatch (wrong kind, array size, sequence or string bound, out-of-range integer).
+std::vector<uint8_t> encode(const Type& type, const Value& value, bool little_endian = true);
+
 /// Text rendering.
 struct TextOptions {
   size_t max_items = 16;      ///< list elements shown before "... (N more)"; 0 = all
