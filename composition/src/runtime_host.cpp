@@ -214,7 +214,7 @@ struct ProcessHost::Impl {
     auto& s = status_sample;
     for (auto& c : cores) {
       s.schema_version(pbd::msg::ComponentStatus_SCHEMA_VERSION);
-      s.component(c->name());
+      s.name(c->name());
       s.component_type(c->spec().type);
       s.process(proc->name);
       s.machine(machine);
