@@ -76,7 +76,7 @@ struct Type {
   std::string extensibility = "final";  ///< Struct: "final" or "appendable" (identical on the XCDR1 wire)
 
   const Type& resolved() const;         ///< follows Alias chains
-  bool keyed() const;                   ///< Struct with at least one @key member (also in nested structs)
+  bool keyed() const;                   ///< Struct with at least one @key member of its own
   const Member* find_member(const std::string& n) const;
 };
 
