@@ -1,0 +1,88 @@
+// pbd train — learn a SEDS model from demonstrations (a thin shell over pbd::seds::train_motion).
+#include "../command.hpp"
+#include "common.hpp"
+
+#include "pbd/seds/bench.hpp"
+
+#include <iomanip>
+#include <iostream>
+
+namespace pbd::cli::learn {
+namespace {
+
+int run_train(const Args& args);
+
+const Command reg{"train", "train a SEDS model from demonstrations (CSV, .mat or folders)",
+                  "  pbd train DEMOS... -o MODEL.yaml [--solver ipopt|cobyla|bobyqa|slsqp|auglag|mma|ccsaq|lbfgs|auto]\n"
+                  "            [--objective likelihood|mse] [--stability constraint|parametrised|lyapunov]\n"
+                  "            [--k N|auto] [--k-max N] [--seed N] [--max-iter N] [--restarts N] [--resample N]\n"
+                  "            [--target x,y,..] [--time-limit S] [--units U] [--name NAME] [--shift-to-goal] [--smooth] [--quiet]\n"
+                  "  DEMOS: CSV files (demo,t,x,y[,z],vx,vy[,vz]), LASA .mat files or folders of them: ONE motion.\n"
+                  "  --k auto chooses K by BIC over 1..--k-max (default 8). Progress goes to stderr.",
+                  &run_train};
+
+int train(const Args& args) {
+  seds::TrainConfig cfg;
+  std::string output;
+  auto names = training_option_names();
+  names.insert({"-o", "--output", "--units", "--name"});
+  const ParsedArgs a(args, names, {"--shift-to-goal", "--smooth", "--quiet"});
+  const std::string note = training_config(a, cfg);
+  output = a.get("-o", a.get("--output"));
+  if (output.empty()) throw UsageError("missing -o MODEL.yaml");
+  if (a.positional.empty()) throw UsageError("no demonstrations given");
+  cfg.shift_to_goal = a.has("--shift-to-goal");
+  cfg.smooth = a.has("--smooth");
+
+  seds::DemoSet demos = seds::load_demos(a.positional);
+  if (a.has("--units")) demos.units = a.get("--units");
+  if (a.has("--name")) demos.name = a.get("--name");
+  std::cout << "motion '" << demos.name << "': " << demos.demos.size() << " demos, d = " << demos.dim() << ", units "
+            << demos.units << "\n";
+  if (!note.empty()) std::cout << "note: " << note << "\n";
+  ProgressPrinter progress(a.has("--quiet"));
+  const seds::TrainOutcome out = seds::train_motion(demos, cfg, progress.callback());
+  progress.finish();
+  const auto& r = out.result;
+  std::cout << "preprocessing: " << out.training.preprocessing << "\n";
+  if (!out.bic.rows.empty()) {
+    std::cout << "\nBIC (eq. 11, lower is better) over [x; dx] in normalised units:\n\n| K | log-likelihood | parameters | BIC |\n|---|---|---|---|\n";
+    for (const auto& row : out.bic.rows) {
+      std::cout << "| " << row.k << (row.k == out.bic.best_k ? " ◀" : "") << " | " << std::setprecision(6) << row.log_likelihood
+                << " | " << row.n_params << " | " << row.bic << " |\n";
+    }
+    std::cout << "\n";
+  }
+  std::cout << "K = " << out.k << (out.bic.rows.empty() ? " (given)" : " (by BIC)") << "\n"
+            << "solver " << r.solver << ", objective " << (cfg.seds.objective == seds::Objective::Mse ? "mse" : "likelihood")
+            << ", status " << seds::to_string(r.status) << (r.message.empty() ? "" : " — " + r.message) << "\n"
+            << "training time " << seconds_text(out.seconds) << " (EM/BIC " << seconds_text(out.em_seconds) << "), "
+            << r.evaluations << " cost evaluations, " << r.iterations << " iterations, " << r.runs << " run(s), "
+            << r.num_parameters << " parameters\n"
+            << "cost " << std::setprecision(6) << r.initial_cost << " → " << r.final_cost << "\n"
+            << "stability margin max_k λmax(A_k + A_kᵀ) = " << std::setprecision(4) << r.stability_margin
+            << (r.stability_margin < 0 ? " (stable)" : " (NOT stable)") << "\n";
+  if (r.status == seds::TrainStatus::Failed || r.model.k() == 0) {
+    std::cerr << "pbd train: training failed: " << r.message << "\n";
+    return 1;
+  }
+  const seds::Evaluation ev = seds::evaluate_model(r.model, out.prepared);
+  std::cout << "\nmetrics on the training demos (after preprocessing):\n\n"
+            << seds::evaluation_markdown(ev, out.prepared, r.model.units) << "\n";
+  save_model_file(r.model, output,
+                  "trained by pbd train on " + std::to_string(demos.demos.size()) + " demos of '" + demos.name + "'; " +
+                      out.training.preprocessing);
+  std::cout << "model written to " << output << "\n";
+  return 0;
+}
+
+int run_train(const Args& args) {
+  try {
+    return train(args);
+  } catch (const UsageError& e) {
+    return usage_error(reg, e.what());
+  }
+}
+
+}  // namespace
+}  // namespace pbd::cli::learn
