@@ -367,6 +367,23 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
 ProcessHost::~ProcessHost() { shutdown(); }
 
 StartReport ProcessHost::start() {
+  StartReport report = configure_all();
+  if (report.ok) {
+    report = activate_all();
+  }
+  return report;
+}
+
+namespace {
+void add_failure(StartReport& report, detail::ComponentCore& c, const char* step) {
+  report.ok = false;
+  const std::string reason = c.reason();
+  report.failures.push_back("component `" + c.name() + "` (" + c.spec().type + "): " + step + " failed" +
+                            (reason.empty() ? std::string() : ": " + reason));
+}
+}  // namespace
+
+StartReport ProcessHost::configure_all() {
   Impl& d = *impl_;
   std::lock_guard<std::mutex> lock(d.lifecycle_mutex);
   StartReport report;
@@ -375,40 +392,59 @@ StartReport ProcessHost::start() {
     report.failures.push_back("process `" + d.proc->name + "` is shut down");
     return report;
   }
-  auto failure = [&](detail::ComponentCore& c, const char* step) {
-    report.ok = false;
-    const std::string reason = c.reason();
-    report.failures.push_back("component `" + c.name() + "` (" + c.spec().type + "): " + step + " failed" +
-                              (reason.empty() ? std::string() : ": " + reason));
-  };
   for (auto& c : d.cores) {
     if (!c->configure()) {
-      failure(*c, "configure");
+      add_failure(report, *c, "configure");
     }
   }
-  if (report.ok) {
-    std::vector<detail::ComponentCore*> activated;
-    for (auto& c : d.cores) {
-      if (c->activate()) {
-        activated.push_back(c.get());
-      } else {
-        failure(*c, "activate");
-        break;
-      }
-    }
-    if (!report.ok) {   // all or nothing: undo the activations
-      for (auto it = activated.rbegin(); it != activated.rend(); ++it) {
-        (*it)->deactivate();
-      }
-    }
-  }
-  if (report.ok) {
-    d.log(Logger::Level::Info, std::to_string(d.cores.size()) + " component(s) active");
-  } else {
-    d.log(Logger::Level::Error, "start failed:\n" + report.str());
+  if (!report.ok) {
+    d.log(Logger::Level::Error, "configure failed:\n" + report.str());
   }
   d.mark_dirty();
   return report;
+}
+
+StartReport ProcessHost::activate_all() {
+  Impl& d = *impl_;
+  std::lock_guard<std::mutex> lock(d.lifecycle_mutex);
+  StartReport report;
+  if (d.shut_down) {
+    report.ok = false;
+    report.failures.push_back("process `" + d.proc->name + "` is shut down");
+    return report;
+  }
+  std::vector<detail::ComponentCore*> activated;
+  for (auto& c : d.cores) {
+    if (c->state() == LifecycleState::Active) {
+      continue;
+    }
+    if (c->activate()) {
+      activated.push_back(c.get());
+    } else {
+      add_failure(report, *c, c->state() == LifecycleState::Unconfigured ? "activate (not configured)" : "activate");
+      break;
+    }
+  }
+  if (!report.ok) {   // all or nothing: undo the activations
+    for (auto it = activated.rbegin(); it != activated.rend(); ++it) {
+      (*it)->deactivate();
+    }
+    d.log(Logger::Level::Error, "activation failed, " + std::to_string(activated.size()) +
+                                    " component(s) deactivated again:\n" + report.str());
+  } else {
+    d.log(Logger::Level::Info, std::to_string(d.cores.size()) + " component(s) active");
+  }
+  d.mark_dirty();
+  return report;
+}
+
+void ProcessHost::deactivate_all() {
+  Impl& d = *impl_;
+  std::lock_guard<std::mutex> lock(d.lifecycle_mutex);
+  for (auto it = d.cores.rbegin(); it != d.cores.rend(); ++it) {
+    (*it)->deactivate();
+  }
+  d.mark_dirty();
 }
 
 void ProcessHost::shutdown() {

@@ -99,7 +99,7 @@ void ExampleSink::on_shutdown() {
   write_report(s);
 }
 
-void ExampleSink::write_report(const ExampleSinkSummary& s) const {
+void ExampleSink::write_report(const ExampleSinkSummary& s) {
   const std::string& path = params().report;
   if (path.empty()) {
     return;

@@ -21,8 +21,9 @@
 #include <string>
 #include <vector>
 
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
 namespace eprosima::fastdds::dds {
-class DomainParticipantQos;
 class DomainParticipant;
 }  // namespace eprosima::fastdds::dds
 
@@ -132,6 +133,13 @@ public:
   /// Configures every component (in order), then activates every one (in order). If any step fails,
   /// the components already activated are deactivated again (reverse order) and ok is false.
   StartReport start();
+  /// The first half of start(): configures every Unconfigured component (inputs declared
+  /// when_inactive flow, outputs declared when_inactive write). ok is false if any failed.
+  StartReport configure_all();
+  /// The second half of start(): activates every Inactive component in order, all or nothing.
+  StartReport activate_all();
+  /// Deactivates every Active component, in reverse order.
+  void deactivate_all();
   /// Deactivate (reverse order), stop executors, on_shutdown (reverse order), publish Finalized
   /// heartbeats, delete every DDS entity. Idempotent; the destructor calls it.
   void shutdown();

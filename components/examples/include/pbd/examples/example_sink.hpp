@@ -39,7 +39,7 @@ public:
 
 private:
   void on_sample(const pbd::msg::ExampleSample& s);
-  void write_report(const ExampleSinkSummary& s) const;
+  void write_report(const ExampleSinkSummary& s);
   std::string describe(const ExampleSinkSummary& s) const;
   pbd::Input<pbd::msg::ExampleSample> in_;
   mutable std::mutex mutex_;     // guards the counters for summary() from other threads

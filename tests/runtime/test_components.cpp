@@ -1,0 +1,208 @@
+#include "test_components.hpp"
+
+#include <cstdlib>
+#include <stdexcept>
+
+namespace pbd::test {
+
+void TestProbe::declare(Declare<TestProbe>& d) {
+  d.type("test_probe", "Records what reaches it (runtime tests)")
+      .param("work_us", &Params::work_us, "us", 0.0, 1e6, "busy time per callback")
+      .param("throw_at", &Params::throw_at, "1", -1.0, std::nullopt, "throw in the callback of this seq")
+      .param("fail_activate", &Params::fail_activate, "on_activate throws")
+      .param("timer_ms", &Params::timer_ms, "ms", 0.0, 1e6, "period of a counting timer (0: none)")
+      .param("gains", &Params::gains, "1", 0.0, 10.0, "a list parameter")
+      .param("tags", &Params::tags, "a list of strings")
+      .param("ratio", &Params::ratio, "1", 0.0, 100.0, "an int parameter")
+      .read("in", &TestProbe::in_, "example/samples", QosSpec::event(), "samples to record")
+      .read("latched_in", &TestProbe::latched_in_, "test/latched", QosSpec::latched(), "latched samples")
+      .write("out", &TestProbe::out_, "test/out", QosSpec::event(), "samples on demand");
+}
+
+void TestProbe::enter() {
+  if (inside_.fetch_add(1) != 0) {
+    overlaps_.fetch_add(1);
+  }
+  if (params().work_us > 0) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(params().work_us);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  }
+}
+
+void TestProbe::leave() { inside_.fetch_sub(1); }
+
+void TestProbe::on_configure() {
+  in_.on_sample([this](const msg::ExampleSample& s, const SampleInfo&) {
+    enter();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      seqs_.push_back(s.seq());
+      threads_.push_back(std::this_thread::get_id());
+    }
+    leave();
+    if (params().throw_at >= 0 && s.seq() == static_cast<uint64_t>(params().throw_at)) {
+      throw std::runtime_error("probe refuses seq " + std::to_string(s.seq()));
+    }
+  });
+  latched_in_.on_sample([this](const msg::ExampleSample& s, const SampleInfo&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    latched_.push_back(s.seq());
+  });
+  if (params().timer_ms > 0) {
+    ctx().every(std::chrono::nanoseconds(static_cast<int64_t>(params().timer_ms * 1e6)), [this] {
+      enter();
+      ticks_.fetch_add(1);
+      leave();
+    });
+  }
+}
+
+void TestProbe::on_activate() {
+  if (params().fail_activate) {
+    throw std::runtime_error("activation refused by parameter");
+  }
+}
+
+WriteResult TestProbe::write_now(uint64_t seq) {
+  msg::ExampleSample s;
+  s.seq(seq);
+  return out_.write(s);
+}
+
+void TestProbe::post_write(uint64_t seq) {
+  ctx().post([this, seq] {
+    buf_.seq(seq);
+    buf_.source(ctx().name());
+    out_.write(buf_);
+  });
+}
+
+std::thread::id TestProbe::executor_thread() {
+  std::promise<std::thread::id> p;
+  auto f = p.get_future();
+  ctx().post([&p] { p.set_value(std::this_thread::get_id()); });
+  return f.get();
+}
+
+std::function<void()> TestProbe::block() {
+  auto release = std::make_shared<std::promise<void>>();
+  auto started = std::make_shared<std::promise<void>>();
+  auto started_f = started->get_future();
+  std::shared_future<void> released = release->get_future().share();
+  ctx().post([started, released] {
+    started->set_value();
+    released.wait();
+  });
+  started_f.wait();
+  return [release] { release->set_value(); };
+}
+
+std::vector<uint64_t> TestProbe::seqs() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return seqs_;
+}
+std::vector<uint64_t> TestProbe::latched_seqs() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return latched_;
+}
+std::vector<std::thread::id> TestProbe::threads() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return threads_;
+}
+
+void TestTalker::declare(Declare<TestTalker>& d) {
+  d.type("test_talker", "Writes on demand (runtime tests)")
+      .write("out", &TestTalker::out_, "example/samples", QosSpec::event(), "samples, also while inactive")
+      .when_inactive()
+      .write("latched_out", &TestTalker::latched_out_, "test/latched", QosSpec::latched(), "latched samples");
+}
+
+WriteResult TestTalker::say(uint64_t seq) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  buf_.seq(seq);
+  return out_.write(buf_);
+}
+
+WriteResult TestTalker::latch(uint64_t seq) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  buf_.seq(seq);
+  return latched_out_.write(buf_);
+}
+
+void StatusProbe::declare(Declare<StatusProbe>& d) {
+  d.type("test_status_probe", "Collects heartbeats (runtime tests)")
+      .read("status", &StatusProbe::in_, "system/status", status_qos(), "heartbeats")
+      .when_inactive();
+}
+
+void StatusProbe::on_configure() {
+  in_.on_sample([this](const msg::ComponentStatus& s, const SampleInfo&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    last_[s.name()] = s;
+  });
+}
+
+bool StatusProbe::get(const std::string& component, msg::ComponentStatus& out) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = last_.find(component);
+  if (it == last_.end()) {
+    return false;
+  }
+  out = it->second;
+  return true;
+}
+
+bool wait_until(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pred();
+}
+
+Composition make_composition(int domain, std::vector<ProcessSpec> processes) {
+  Composition c;
+  c.name = "runtime-test";
+  c.dds.domain = domain;
+  MachineSpec m;
+  m.name = "local";
+  m.address = "127.0.0.1";
+  c.machines.push_back(m);
+  c.processes = std::move(processes);
+  return c;
+}
+
+ProcessSpec make_process(const std::string& name, std::vector<ComponentInstance> components) {
+  ProcessSpec p;
+  p.name = name;
+  p.machine = "local";
+  p.components = std::move(components);
+  return p;
+}
+
+ComponentInstance make_instance(const std::string& type, const std::string& name,
+                                std::map<std::string, ParamValue> params, std::map<std::string, std::string> remaps) {
+  ComponentInstance i;
+  i.type = type;
+  i.name = name;
+  i.params = std::move(params);
+  i.remaps = std::move(remaps);
+  return i;
+}
+
+HostOptions quiet_options() {
+  HostOptions o;
+  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? Logger::Level::Debug : Logger::Level::Warn;
+  o.heartbeat_period_s = 0.2;
+  return o;
+}
+
+}  // namespace pbd::test
+
+PBD_REGISTER_COMPONENT(pbd::test::TestProbe)
+PBD_REGISTER_COMPONENT(pbd::test::TestTalker)
+PBD_REGISTER_COMPONENT(pbd::test::StatusProbe)

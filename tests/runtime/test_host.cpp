@@ -1,0 +1,276 @@
+// The process host: data flow, lifecycle enforcement, errors, durability, heartbeats, discovery, plugins.
+#include "test_components.hpp"
+
+#include <pbd/examples/example_sink.hpp>
+#include <pbd/examples/example_source.hpp>
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace pbd::test {
+namespace {
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+const ComponentStatusView* find_status(const std::vector<ComponentStatusView>& v, const std::string& name) {
+  for (const auto& s : v) {
+    if (s.name == name) {
+      return &s;
+    }
+  }
+  return nullptr;
+}
+
+TEST(Host, SourceToSinkInOneParticipant) {
+  const std::string report = ::testing::TempDir() + "pbd_runtime_sink_report.yaml";
+  std::remove(report.c_str());
+  auto comp = make_composition(
+      110, {make_process("p", {make_instance("example_sink", "sink",
+                                             {{"expected_count", int64_t{200}}, {"seed", int64_t{7}},
+                                              {"expected_source", std::string("src")}, {"report", report}}),
+                               make_instance("example_source", "source",
+                                             {{"rate_hz", 1000.0}, {"count", int64_t{200}}, {"seed", int64_t{7}},
+                                              {"source", std::string("src")}, {"payload_bytes", int64_t{1000}}})})});
+  ProcessHost host(comp, "p", quiet_options());
+  ASSERT_TRUE(host.start().ok);
+  auto* sink = dynamic_cast<examples::ExampleSink*>(host.component("sink"));
+  ASSERT_NE(sink, nullptr);
+  ASSERT_TRUE(wait_until([&] { return sink->summary().complete; })) << sink->summary().ok;
+  const auto s = sink->summary();
+  EXPECT_EQ(s.ok, 200u);
+  EXPECT_EQ(s.bad, 0u);
+  EXPECT_EQ(s.duplicates, 0u);
+  const auto st = host.status();
+  EXPECT_EQ(find_status(st, "source")->samples_out, 200u);
+  EXPECT_EQ(find_status(st, "sink")->samples_in, 200u);
+  host.shutdown();
+  const std::string text = read_file(report);
+  EXPECT_NE(text.find("complete: true"), std::string::npos) << text;
+  EXPECT_NE(text.find("ok: 200"), std::string::npos) << text;
+  EXPECT_NE(text.find("missing: 0"), std::string::npos) << text;
+}
+
+TEST(Host, SinkDetectsAWrongSeed) {
+  auto clock = std::make_shared<FakeClock>();
+  auto comp = make_composition(
+      111, {make_process("p", {make_instance("example_sink", "sink", {{"expected_count", int64_t{5}}, {"seed", int64_t{2}}}),
+                               make_instance("example_source", "source", {{"count", int64_t{5}}, {"seed", int64_t{3}}})})});
+  auto opts = quiet_options();
+  opts.clock = clock;
+  opts.min_level = Logger::Level::Error;
+  ProcessHost host(comp, "p", opts);
+  ASSERT_TRUE(host.start().ok);
+  clock->advance(std::chrono::seconds(1));
+  auto s = dynamic_cast<examples::ExampleSink*>(host.component("sink"))->summary();
+  EXPECT_EQ(s.bad, 5u);
+  EXPECT_EQ(s.missing, 5u);
+  EXPECT_NE(s.first_bad.find("seq 0: values[0]"), std::string::npos) << s.first_bad;
+}
+
+TEST(Lifecycle, WritesAndInputsAreRefusedUnlessActive) {
+  auto comp = make_composition(112, {make_process("p", {make_instance("test_talker", "talker"),
+                                                        make_instance("test_probe", "probe")})});
+  ProcessHost host(comp, "p", quiet_options());
+  auto* talker = dynamic_cast<TestTalker*>(host.component("talker"));
+  auto* probe = dynamic_cast<TestProbe*>(host.component("probe"));
+  EXPECT_EQ(probe->write_now(1), WriteResult::NotActive);    // unconfigured
+  EXPECT_EQ(talker->say(1), WriteResult::NotActive);         // when_inactive, but not even configured
+
+  ASSERT_TRUE(host.configure_all().ok);
+  EXPECT_EQ(probe->write_now(2), WriteResult::NotActive);    // inactive
+  EXPECT_EQ(talker->latch(2), WriteResult::NotActive);       // inactive, not declared when_inactive
+  EXPECT_EQ(talker->say(2), WriteResult::Ok);                // declared when_inactive
+  EXPECT_EQ(talker->say(3), WriteResult::Ok);
+  ASSERT_TRUE(wait_until([&] { return probe->refused_in() == 2; }));
+  EXPECT_TRUE(probe->seqs().empty());
+
+  ASSERT_TRUE(host.activate_all().ok);
+  EXPECT_EQ(probe->write_now(4), WriteResult::Ok);
+  EXPECT_EQ(talker->say(5), WriteResult::Ok);
+  ASSERT_TRUE(wait_until([&] { return probe->seqs().size() == 1; }));
+  EXPECT_EQ(probe->seqs()[0], 5u);                           // the refused samples are not replayed
+
+  host.deactivate_all();
+  EXPECT_EQ(probe->write_now(6), WriteResult::NotActive);
+  const auto st = host.status();
+  EXPECT_EQ(find_status(st, "probe")->state, LifecycleState::Inactive);
+  EXPECT_EQ(find_status(st, "probe")->samples_refused, 2u);
+  EXPECT_EQ(find_status(st, "probe")->writes_refused, 3u);
+  EXPECT_EQ(find_status(st, "talker")->writes_refused, 2u);
+}
+
+TEST(Lifecycle, ActivationIsAllOrNothing) {
+  auto comp = make_composition(113, {make_process("p", {make_instance("example_sink", "sink"),
+                                                        make_instance("test_probe", "bad", {{"fail_activate", true}}),
+                                                        make_instance("example_source", "source")})});
+  auto opts = quiet_options();
+  opts.min_level = Logger::Level::Error;
+  std::vector<std::string> lines;
+  std::mutex m;
+  opts.log_sink = [&](Logger::Level, const std::string& prefix, const std::string& msg) {
+    std::lock_guard<std::mutex> lock(m);
+    lines.push_back(prefix + " " + msg);
+  };
+  ProcessHost host(comp, "p", opts);
+  const StartReport r = host.start();
+  EXPECT_FALSE(r.ok);
+  ASSERT_EQ(r.failures.size(), 1u);
+  EXPECT_NE(r.failures[0].find("component `bad` (test_probe): activate failed: on_activate: activation refused"),
+            std::string::npos)
+      << r.str();
+  const auto st = host.status();
+  EXPECT_EQ(find_status(st, "sink")->state, LifecycleState::Inactive);   // activated, then deactivated again
+  EXPECT_EQ(find_status(st, "bad")->state, LifecycleState::Error);
+  EXPECT_EQ(find_status(st, "source")->state, LifecycleState::Inactive); // never activated
+  bool logged = false;
+  for (const auto& l : lines) {
+    logged = logged || l.rfind("[p/bad] error: on_activate: activation refused", 0) == 0;
+  }
+  EXPECT_TRUE(logged);
+}
+
+TEST(Lifecycle, ExceptionInACallbackIsolatesTheComponent) {
+  auto comp = make_composition(
+      114, {make_process("p", {make_instance("test_probe", "fragile", {{"throw_at", int64_t{3}}}),
+                               make_instance("example_sink", "sink", {{"expected_count", int64_t{10}}}),
+                               make_instance("example_source", "source", {{"rate_hz", 200.0}, {"count", int64_t{10}}})})});
+  auto opts = quiet_options();
+  opts.min_level = Logger::Level::Error;
+  opts.log_sink = [](Logger::Level, const std::string&, const std::string&) {};
+  ProcessHost host(comp, "p", opts);
+  ASSERT_TRUE(host.start().ok);
+  auto* sink = dynamic_cast<examples::ExampleSink*>(host.component("sink"));
+  ASSERT_TRUE(wait_until([&] { return sink->summary().complete; }));
+  const auto st = host.status();
+  const auto* fragile = find_status(st, "fragile");
+  EXPECT_EQ(fragile->state, LifecycleState::Error);
+  EXPECT_NE(fragile->reason.find("probe refuses seq 3"), std::string::npos) << fragile->reason;
+  EXPECT_EQ(fragile->errors, 1u);
+  EXPECT_EQ(fragile->samples_in, 4u);          // 0..3; later samples are refused
+  EXPECT_TRUE(host.any_error());
+  EXPECT_EQ(find_status(st, "sink")->state, LifecycleState::Active);
+}
+
+TEST(Durability, LateJoinerGetsTheLatchedSampleOnActivation) {
+  auto comp = make_composition(115, {make_process("early", {make_instance("test_talker", "talker")}),
+                                     make_process("late", {make_instance("test_probe", "probe")})});
+  ProcessHost early(comp, "early", quiet_options());
+  ASSERT_TRUE(early.start().ok);
+  auto* talker = dynamic_cast<TestTalker*>(early.component("talker"));
+  ASSERT_EQ(talker->latch(7), WriteResult::Ok);
+  ASSERT_EQ(talker->latch(8), WriteResult::Ok);   // keep-last 1: only this one is kept
+
+  ProcessHost late(comp, "late", quiet_options());   // another participant, created afterwards
+  auto* probe = dynamic_cast<TestProbe*>(late.component("probe"));
+  // Received before activation, kept in the reader's history rather than refused:
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_TRUE(probe->latched_seqs().empty());
+  ASSERT_TRUE(late.start().ok);
+  ASSERT_TRUE(wait_until([&] { return !probe->latched_seqs().empty(); }));
+  EXPECT_EQ(probe->latched_seqs(), std::vector<uint64_t>{8});
+}
+
+TEST(Heartbeat, StatusCarriesStateCountersAndIdentity) {
+  auto comp = make_composition(
+      116, {make_process("work", {make_instance("example_sink", "sink", {{"expected_count", int64_t{5}}}),
+                                  make_instance("example_source", "source", {{"rate_hz", 500.0}, {"count", int64_t{5}}})}),
+            make_process("monitor", {make_instance("test_status_probe", "status")})});
+  ProcessHost monitor(comp, "monitor", quiet_options());
+  ASSERT_TRUE(monitor.configure_all().ok);   // its input is declared when_inactive
+  auto* status = dynamic_cast<StatusProbe*>(monitor.component("status"));
+  ProcessHost work(comp, "work", quiet_options());
+  ASSERT_TRUE(work.start().ok);
+  auto* sink = dynamic_cast<examples::ExampleSink*>(work.component("sink"));
+  ASSERT_TRUE(wait_until([&] { return sink->summary().complete; }));
+  msg::ComponentStatus s;
+  ASSERT_TRUE(wait_until([&] { return status->get("sink", s) && s.samples_in() == 5; })) << s.samples_in();
+  EXPECT_EQ(s.component_type(), "example_sink");
+  EXPECT_EQ(s.process(), "work");
+  EXPECT_EQ(s.machine(), "local");
+  EXPECT_EQ(s.pid(), static_cast<int32_t>(::getpid()));
+  EXPECT_EQ(s.state(), msg::LIFECYCLE_ACTIVE);
+  EXPECT_EQ(s.schema_version(), msg::ComponentStatus_SCHEMA_VERSION);
+  EXPECT_GT(s.stamp_ns(), 0);
+  ASSERT_TRUE(wait_until([&] { return status->get("source", s) && s.samples_out() == 5; }));
+  work.shutdown();
+  ASSERT_TRUE(wait_until([&] { return status->get("sink", s) && s.state() == msg::LIFECYCLE_FINALIZED; }));
+}
+
+TEST(Host, ConfigErrorsNameComponentTypeAndParameter) {
+  auto comp = make_composition(117, {make_process("p", {make_instance("no_such_type", "x"),
+                                                        make_instance("example_sink", "sink", {{"expected", int64_t{3}}})})});
+  try {
+    ProcessHost host(comp, "p", quiet_options());
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("component `x`: unknown component type `no_such_type` (known types: "), std::string::npos) << m;
+    EXPECT_NE(m.find("component `sink` (example_sink): unknown parameter `expected` (parameters: expected_count"),
+              std::string::npos)
+        << m;
+  }
+  auto bad_kind = make_composition(117, {make_process("p", {make_instance("example_source", "s", {{"count", std::string("ten")}})})});
+  EXPECT_THROW(ProcessHost(bad_kind, "p", quiet_options()), ConfigError);
+  EXPECT_THROW(ProcessHost(bad_kind, "nope", quiet_options()), ConfigError);
+}
+
+TEST(Host, PluginComponentRunsInTheHost) {
+  auto comp = make_composition(
+      118, {make_process("p", {make_instance("test_probe", "probe", {}, {{"in", "plugin/echo"}}),
+                               make_instance("test_plugin_echo", "echo", {{"tag", std::string("echoed")}}),
+                               make_instance("example_source", "source", {{"rate_hz", 500.0}, {"count", int64_t{5}}})})});
+  comp.plugins.push_back(PBD_TEST_PLUGIN);
+  ProcessHost host(comp, "p", quiet_options());
+  ASSERT_TRUE(host.start().ok);
+  auto* probe = dynamic_cast<TestProbe*>(host.component("probe"));
+  ASSERT_TRUE(wait_until([&] { return probe->seqs().size() == 5; }));
+  EXPECT_EQ(probe->seqs(), (std::vector<uint64_t>{0, 1, 2, 3, 4}));
+}
+
+TEST(Discovery, UnicastBetweenTwoParticipants) {
+  auto comp = make_composition(
+      119, {make_process("a", {make_instance("example_source", "source",
+                                             {{"rate_hz", 200.0}, {"count", int64_t{20}}, {"wait_for_readers", int64_t{1}}})}),
+            make_process("b", {make_instance("example_sink", "sink", {{"expected_count", int64_t{20}}})})});
+  comp.dds.discovery = DiscoveryMode::Unicast;
+  const auto qos = make_participant_qos(comp, "local");
+  EXPECT_FALSE(qos.wire_protocol().builtin.initialPeersList.empty());
+  EXPECT_EQ(qos.wire_protocol().builtin.metatrafficUnicastLocatorList.size(), 1u);
+  EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+  ProcessHost b(comp, "b", quiet_options());
+  ASSERT_TRUE(b.start().ok);
+  ProcessHost a(comp, "a", quiet_options());
+  ASSERT_TRUE(a.start().ok);
+  auto* sink = dynamic_cast<examples::ExampleSink*>(b.component("sink"));
+  EXPECT_TRUE(wait_until([&] { return sink->summary().complete; }, std::chrono::seconds(15))) << sink->summary().ok;
+}
+
+TEST(Discovery, ServerModeIsAClientOfTheDefaultServerPrefix) {
+  auto comp = make_composition(120, {});
+  comp.dds.discovery = DiscoveryMode::Server;
+  comp.dds.server_machine = "local";
+  comp.dds.server_port = 11999;
+  const auto qos = make_participant_qos(comp, "local");
+  const auto& d = qos.wire_protocol().builtin.discovery_config;
+  EXPECT_EQ(d.discoveryProtocol, eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT);
+  ASSERT_EQ(d.m_DiscoveryServers.size(), 1u);
+  std::ostringstream prefix;
+  prefix << d.m_DiscoveryServers.front().guidPrefix;
+  EXPECT_EQ(prefix.str(), "44.53.00.5f.45.50.52.4f.53.49.4d.41");
+  EXPECT_EQ(d.m_DiscoveryServers.front().metatrafficUnicastLocatorList.begin()->port, 11999u);
+  EXPECT_EQ(make_participant_qos(comp, "local", "cli", true).wire_protocol().builtin.discovery_config.discoveryProtocol,
+            eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT);
+  EXPECT_DOUBLE_EQ(d.leaseDuration_announcementperiod.to_ns() * 1e-9, 0.5);
+}
+
+}  // namespace
+}  // namespace pbd::test
