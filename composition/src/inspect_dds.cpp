@@ -1,0 +1,381 @@
+// pbd — live inspection of a DDS domain: topics from discovery, type-agnostic echo (raw bytes under the
+// remote type name), component heartbeats on system/status.
+#include <pbd/composition_loader.hpp>
+#include <pbd/inspect.hpp>
+#include <pbd/runtime.hpp>
+
+#include <pbd/msg/System.h>
+#include <pbd/msg/SystemPubSubTypes.h>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <iomanip>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace fdds = ::eprosima::fastdds::dds;
+namespace rtps = ::eprosima::fastrtps::rtps;
+
+namespace pbd::inspect {
+
+std::string Target::describe() const {
+  std::string s = "domain " + std::to_string(composition.dds.domain);
+  if (!composition.file.empty()) s += " (composition " + composition.file + (machine.empty() ? "" : ", machine " + machine) + ")";
+  return s;
+}
+
+Target domain_target(int domain) {
+  if (domain < 0 || domain > 232) throw ConfigError("domain " + std::to_string(domain) + " is out of range 0..232");
+  Target t;
+  t.composition.dds.domain = domain;
+  t.composition.name = "domain-" + std::to_string(domain);
+  MachineSpec m;
+  m.name = "localhost";
+  m.address = "127.0.0.1";
+  t.composition.machines.push_back(m);
+  return t;
+}
+
+Target composition_target(const std::string& file, const std::string& machine) {
+  Target t;
+  t.composition = load_composition(file);
+  if (!machine.empty() && !t.composition.machine(machine)) throw ConfigError("unknown machine `" + machine + "` in " + file);
+  t.machine = machine.empty() && !t.composition.machines.empty() ? t.composition.machines.front().name : machine;
+  return t;
+}
+
+namespace {
+
+/// What discovery has told us so far (filled on Fast DDS threads, read by the caller).
+class Discovery : public fdds::DomainParticipantListener {
+public:
+  struct Endpoint {
+    std::string topic, type;   // names
+    bool writer = false;       // writer or reader
+    bool keyed = false;        // WITH_KEY
+    bool reliable = false;     // writer's reliability
+    bool transient_local = false;   // writer's durability (or stronger)
+  };
+
+  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+    const bool gone = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
+    Endpoint e;
+    e.topic = info.info.topicName().to_string();
+    e.type = info.info.typeName().to_string();
+    e.writer = true;
+    e.keyed = info.info.topicKind() == rtps::WITH_KEY;
+    e.reliable = info.info.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
+    e.transient_local = info.info.m_qos.m_durability.kind != fdds::VOLATILE_DURABILITY_QOS;
+    update(info.info.guid(), e, gone);
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+    const bool gone = info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER;
+    Endpoint e;
+    e.topic = info.info.topicName().to_string();
+    e.type = info.info.typeName().to_string();
+    e.writer = false;
+    e.keyed = info.info.topicKind() == rtps::WITH_KEY;
+    update(info.info.guid(), e, gone);
+  }
+
+  std::map<rtps::GUID_t, Endpoint> snapshot() const {
+    std::lock_guard<std::mutex> l(mutex_);
+    return endpoints_;
+  }
+  /// Waits until a writer of `topic` is known (or the deadline); returns it.
+  bool wait_writer(const std::string& topic, std::chrono::steady_clock::time_point deadline, bool forever,
+                   const std::atomic<bool>& stop, Endpoint& out) {
+    std::unique_lock<std::mutex> l(mutex_);
+    for (;;) {
+      for (const auto& [g, e] : endpoints_) {
+        if (e.writer && e.topic == topic) {
+          out = e;
+          return true;
+        }
+      }
+      if (stop || (!forever && std::chrono::steady_clock::now() >= deadline)) return false;
+      cv_.wait_for(l, std::chrono::milliseconds(100));
+    }
+  }
+  rtps::GuidPrefix_t own_prefix;   ///< our participant's endpoints are not reported
+
+private:
+  void update(const rtps::GUID_t& g, const Endpoint& e, bool gone) {
+    if (g.guidPrefix == own_prefix) return;
+    std::lock_guard<std::mutex> l(mutex_);
+    if (gone) endpoints_.erase(g);
+    else endpoints_[g] = e;
+    cv_.notify_all();
+  }
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<rtps::GUID_t, Endpoint> endpoints_;
+};
+
+/// A participant on the target's domain with the discovery listener (deleted with everything it made).
+class Session {
+public:
+  Session(const Target& t, const std::string& name) {
+    const auto qos = make_participant_qos(t.composition, t.machine, name, /*introspection=*/true);
+    p_ = fdds::DomainParticipantFactory::get_instance()->create_participant(t.composition.dds.domain, qos, &disc_,
+                                                                          fdds::StatusMask::none());
+    if (!p_) throw ConfigError("cannot join DDS " + t.describe() + " (Fast DDS refused the participant)");
+    disc_.own_prefix = p_->guid().guidPrefix;
+  }
+  ~Session() {
+    p_->set_listener(nullptr);
+    p_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(p_);
+  }
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+  fdds::DomainParticipant* p() { return p_; }
+  Discovery& discovery() { return disc_; }
+
+private:
+  Discovery disc_;
+  fdds::DomainParticipant* p_ = nullptr;
+};
+
+/// A sample as the serialized payload, encapsulation header included (what pbd::idl::decode takes).
+using RawSample = std::vector<uint8_t>;
+
+/// A TopicDataType that knows no layout: registered under the remote type name, it copies the bytes.
+class RawType : public fdds::TopicDataType {
+public:
+  RawType(const std::string& name, bool keyed) {
+    setName(name.c_str());
+    m_typeSize = 4096;              // initial payload size; bigger samples grow the buffer
+    m_isGetKeyDefined = keyed;      // the topic kind must match the writer's
+    auto_fill_type_object(false);   // match on the type name only
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
+    const auto& v = *static_cast<RawSample*>(data);
+    if (payload->max_size < v.size()) payload->reserve(static_cast<uint32_t>(v.size()));
+    std::copy(v.begin(), v.end(), payload->data);
+    payload->length = static_cast<uint32_t>(v.size());
+    return true;
+  }
+  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
+    static_cast<RawSample*>(data)->assign(payload->data, payload->data + payload->length);
+    return true;
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<uint32_t>(static_cast<RawSample*>(data)->size()); };
+  }
+  void* createData() override { return new RawSample(); }
+  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
+  bool getKey(void*, rtps::InstanceHandle_t*, bool) override { return false; }   // key hash comes inline
+};
+
+std::string hex(const RawSample& b, size_t max = 256) {
+  std::ostringstream o;
+  for (size_t i = 0; i < b.size() && i < max; ++i) {
+    if (i && i % 32 == 0) o << "\n  ";
+    char x[4];
+    std::snprintf(x, sizeof x, "%02x", b[i]);
+    o << x << (i % 32 == 31 ? "" : " ");
+  }
+  if (b.size() > max) o << "... (" << b.size() << " bytes)";
+  return o.str();
+}
+
+const char* state_name(pbd::msg::LifecycleState s) {
+  switch (s) {
+    case pbd::msg::LIFECYCLE_UNCONFIGURED: return "unconfigured";
+    case pbd::msg::LIFECYCLE_INACTIVE: return "inactive";
+    case pbd::msg::LIFECYCLE_ACTIVE: return "active";
+    case pbd::msg::LIFECYCLE_ERROR: return "error";
+    case pbd::msg::LIFECYCLE_FINALIZED: return "finalized";
+  }
+  return "?";
+}
+
+void sleep_s(double s, const std::atomic<bool>* stop = nullptr) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
+  while (std::chrono::steady_clock::now() < end && !(stop && *stop)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
+}  // namespace
+
+std::vector<SeenTopic> discover_topics(const Target& target, double wait_s) {
+  Session s(target, "pbd-topics");
+  sleep_s(wait_s);
+  std::map<std::string, SeenTopic> topics;
+  for (const auto& [g, e] : s.discovery().snapshot()) {
+    SeenTopic& t = topics[e.topic];
+    t.name = e.topic;
+    if (std::find(t.types.begin(), t.types.end(), e.type) == t.types.end()) t.types.push_back(e.type);
+    (e.writer ? t.writers : t.readers)++;
+    t.keyed = t.keyed || e.keyed;
+  }
+  std::vector<SeenTopic> out;
+  for (auto& [n, t] : topics) out.push_back(std::move(t));
+  return out;
+}
+
+int echo(const Target& target, const EchoOptions& o, std::ostream& out, const std::atomic<bool>& stop) {
+  Session s(target, "pbd-echo");
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.wait_s));
+  Discovery::Endpoint w;
+  if (!s.discovery().wait_writer(o.topic, deadline, o.wait_s <= 0, stop, w)) {
+    if (stop) return 0;
+    std::cerr << "pbd echo: no writer of topic `" << o.topic << "` on " << target.describe() << " within " << o.wait_s
+              << " s\n";
+    return 1;
+  }
+  // Registration and reader creation here, on the caller's thread, not in the discovery callback.
+  fdds::TypeSupport type(new RawType(w.type, w.keyed));
+  if (type.register_type(s.p()) != ReturnCode_t::RETCODE_OK) {
+    std::cerr << "pbd echo: cannot register type `" << w.type << "`\n";
+    return 1;
+  }
+  fdds::Topic* topic = s.p()->create_topic(o.topic, w.type, fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* sub = topic ? s.p()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
+  if (!sub) {
+    std::cerr << "pbd echo: cannot create topic `" << o.topic << "` of type `" << w.type << "`\n";
+    return 1;
+  }
+  fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
+  rq.reliability().kind = w.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  rq.durability().kind = w.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  rq.history().depth = 100;
+  if (w.keyed) rq.expects_inline_qos(true);   // the Debian build aborts on keyed raw readers otherwise
+  fdds::DataReader* reader = sub->create_datareader(topic, rq);
+  if (!reader) {
+    std::cerr << "pbd echo: cannot create a reader of `" << o.topic << "`\n";
+    return 1;
+  }
+  out << "# topic " << o.topic << " [" << w.type << "]" << (w.keyed ? " keyed" : "") << ", "
+      << (w.reliable ? "reliable" : "best-effort") << (w.transient_local ? " transient-local" : " volatile") << "\n"
+      << std::flush;
+  if (!o.decoder) out << "# no IDL decoder in this build: raw CDR bytes shown\n";
+  int64_t n = 0;
+  RawSample sample;
+  fdds::SampleInfo info;
+  auto last = std::chrono::steady_clock::now();
+  while (!stop && (o.count <= 0 || n < o.count)) {
+    if (reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 200000000))) {
+      while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        last = std::chrono::steady_clock::now();
+        ++n;
+        out << "--- " << o.topic << " #" << n << " (" << sample.size() << " bytes, source time "
+            << info.source_timestamp.seconds() << "." << std::setw(9) << std::setfill('0')
+            << info.source_timestamp.nanosec() << std::setfill(' ') << ")\n";
+        std::string text;
+        if (o.decoder) {
+          try {
+            text = o.decoder(w.type, sample);
+          } catch (const std::exception& e) {
+            text = std::string("# cannot decode: ") + e.what() + "\n  " + hex(sample);
+          }
+        } else {
+          text = "  " + hex(sample);
+        }
+        out << text << (text.empty() || text.back() != '\n' ? "\n" : "") << std::flush;
+        if (o.hex && o.decoder) out << "# bytes:\n  " << hex(sample, SIZE_MAX) << "\n";
+        if (o.count > 0 && n >= o.count) break;
+      }
+    }
+    if (o.wait_s > 0 && std::chrono::steady_clock::now() - last > std::chrono::duration<double>(o.wait_s)) {
+      std::cerr << "pbd echo: no sample on `" << o.topic << "` for " << o.wait_s << " s (" << n << " received)\n";
+      return 1;
+    }
+  }
+  return 0;
+}
+
+std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
+  Session s(target, "pbd-status");
+  fdds::TypeSupport type(new pbd::msg::ComponentStatusPubSubType());
+  type.register_type(s.p());
+  fdds::Topic* topic = s.p()->create_topic(status_topic(), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* sub = topic ? s.p()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
+  if (!sub) throw ConfigError(std::string("cannot create topic ") + status_topic());
+  fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
+  const QosSpec q = status_qos();
+  rq.reliability().kind = q.reliability == QosSpec::Reliability::Reliable ? fdds::RELIABLE_RELIABILITY_QOS
+                                                                         : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  rq.durability().kind = q.durability == QosSpec::Durability::TransientLocal ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                                                                            : fdds::VOLATILE_DURABILITY_QOS;
+  rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  rq.history().depth = 1;
+  fdds::DataReader* reader = sub->create_datareader(topic, rq);
+  if (!reader) throw ConfigError(std::string("cannot create a reader of ") + status_topic());
+  // The newest heartbeat per (machine, process, component, pid).
+  std::map<std::tuple<std::string, std::string, std::string, int32_t>, pbd::msg::ComponentStatus> latest;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  pbd::msg::ComponentStatus st;
+  fdds::SampleInfo info;
+  do {
+    if (reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) {
+      while (reader->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        auto& slot = latest[{st.machine(), st.process(), st.name(), st.pid()}];
+        if (st.stamp_ns() >= slot.stamp_ns()) slot = st;
+      }
+    }
+  } while (std::chrono::steady_clock::now() < end);
+  const int64_t now_ns = SystemClock().now_ns();
+  std::vector<StatusRow> rows;
+  for (const auto& [k, m] : latest) {
+    StatusRow r;
+    r.machine = m.machine();
+    r.host = m.host();
+    r.process = m.process();
+    r.pid = m.pid();
+    r.component = m.name();
+    r.type = m.component_type();
+    r.state = state_name(m.state());
+    r.reason = m.reason();
+    r.age_s = static_cast<double>(now_ns - m.stamp_ns()) * 1e-9;
+    r.period_s = m.period_s();
+    r.stale = m.state() != pbd::msg::LIFECYCLE_FINALIZED && m.period_s() > 0 && r.age_s > 3 * m.period_s();
+    r.restarts = m.restarts();
+    r.samples_in = m.samples_in();
+    r.samples_out = m.samples_out();
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string status_table(const std::vector<StatusRow>& rows) {
+  std::ostringstream o;
+  if (rows.empty()) return "no component heartbeats seen\n";
+  auto w = [&](size_t n) { return std::setw(static_cast<int>(n)); };
+  o << std::left << w(12) << "MACHINE" << w(16) << "PROCESS" << w(8) << "PID" << w(18) << "COMPONENT" << w(13) << "STATE"
+    << w(9) << "AGE" << w(9) << "RESTARTS" << w(12) << "IN/OUT" << "REASON\n";
+  for (const auto& r : rows) {
+    char age[32];
+    std::snprintf(age, sizeof age, "%.1fs%s", r.age_s, r.stale ? "!" : "");
+    o << w(12) << r.machine << w(16) << r.process << w(8) << r.pid << w(18) << r.component << w(13)
+      << (r.stale ? r.state + "?" : r.state) << w(9) << age << w(9) << r.restarts << w(12)
+      << (std::to_string(r.samples_in) + "/" + std::to_string(r.samples_out)) << r.reason << "\n";
+  }
+  bool any_stale = false;
+  for (const auto& r : rows) any_stale = any_stale || r.stale;
+  if (any_stale) o << "(! : no heartbeat for more than 3 periods: the component is probably gone)\n";
+  return o.str();
+}
+
+}  // namespace pbd::inspect

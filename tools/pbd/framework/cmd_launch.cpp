@@ -1,0 +1,118 @@
+// pbd launch — runs a composition: one child per process of this machine, supervised (launcher.hpp).
+// pbd container — one process of a composition, in this process (what `pbd launch` execs per process).
+#include "common.hpp"
+
+#include <pbd/launcher.hpp>
+#include <pbd/runtime.hpp>
+
+#include <csignal>
+#include <pthread.h>
+
+namespace {
+
+int run_launch(const pbd::cli::Args& args);
+int run_container(const pbd::cli::Args& args);
+
+const pbd::cli::Command launch_cmd{
+    "launch", "run a composition: start, supervise and stop its processes on this machine",
+    "  pbd launch [FILE] [--machine NAME] [--duration S] [--stop-timeout S]\n"
+    "    FILE            composition (default: the embedded demo, config/compositions/demo.yaml)\n"
+    "    --machine NAME  start only the processes of machine NAME (default: every process, on this host)\n"
+    "    --duration S    stop everything after S seconds (default: until SIGINT/SIGTERM or all ended)\n"
+    "    --stop-timeout S  SIGTERM -> SIGKILL delay per process at shutdown (default 5)",
+    &run_launch};
+
+const pbd::cli::Command container_cmd{
+    "container", "run one process of a composition in this process (used by `pbd launch`)",
+    "  pbd container FILE|--embedded --process NAME [--machine NAME]", &run_container};
+
+int run_launch(const pbd::cli::Args& args) {
+  pbd::launch::LaunchOptions o;
+  int rc = 0;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--machine") {
+      auto v = pbd::cli::fw::value(launch_cmd, args, i, rc);
+      if (!v) return rc;
+      o.machine = *v;
+    } else if (a == "--duration" || a == "--stop-timeout") {
+      auto v = pbd::cli::fw::value(launch_cmd, args, i, rc);
+      if (!v) return rc;
+      double d = 0;
+      if (!pbd::cli::fw::to_double(*v, d) || d <= 0) return pbd::cli::usage_error(launch_cmd, a + " needs seconds > 0, got " + *v);
+      (a == "--duration" ? o.duration_s : o.stop_timeout_s) = d;
+    } else if (a == "-h" || a == "--help") {
+      std::cout << launch_cmd.usage << "\n";
+      return 0;
+    } else if (!a.empty() && a[0] == '-') {
+      return pbd::cli::usage_error(launch_cmd, "unknown option " + a);
+    } else if (o.file.empty()) {
+      o.file = a;
+    } else {
+      return pbd::cli::usage_error(launch_cmd, "one FILE only");
+    }
+  }
+  auto c = pbd::cli::fw::load(o.file);
+  if (!c) return 1;
+  try {
+    return pbd::launch::run_launch(*c, o, std::cout);
+  } catch (const pbd::ConfigError& e) {
+    std::cerr << "pbd launch: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+int run_container(const pbd::cli::Args& args) {
+  std::string file, process, machine;
+  bool embedded = false;
+  int rc = 0;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--process" || a == "--machine") {
+      auto v = pbd::cli::fw::value(container_cmd, args, i, rc);
+      if (!v) return rc;
+      (a == "--process" ? process : machine) = *v;
+    } else if (a == "--embedded") {
+      embedded = true;
+    } else if (!a.empty() && a[0] == '-') {
+      return pbd::cli::usage_error(container_cmd, "unknown option " + a);
+    } else {
+      file = a;
+    }
+  }
+  if (process.empty() || (file.empty() && !embedded)) return pbd::cli::usage_error(container_cmd, "FILE|--embedded and --process are required");
+  // Block the stop signals before any thread exists (DDS threads inherit the mask); sigwait takes them.
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+
+  auto c = pbd::cli::fw::load(embedded ? std::string() : file);
+  if (!c) return 1;
+  if (!c->process(process)) {
+    std::cerr << "pbd container: no process `" << process << "` in " << c->file << "\n";
+    return 1;
+  }
+  pbd::HostOptions opt;
+  opt.machine = machine;
+  if (const char* r = std::getenv("PBD_RESTARTS")) opt.restarts = static_cast<uint32_t>(std::strtoul(r, nullptr, 10));
+  try {
+    pbd::ProcessHost host(*c, process, opt);
+    const auto report = host.start();
+    if (!report.ok) {
+      std::cerr << "pbd container: process `" << process << "` did not start:\n" << report.str() << "\n";
+      host.shutdown();
+      return 1;
+    }
+    int sig = 0;
+    sigwait(&stop, &sig);
+    host.shutdown();
+  } catch (const pbd::ConfigError& e) {
+    std::cerr << "pbd container: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace

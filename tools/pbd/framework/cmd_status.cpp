@@ -1,0 +1,32 @@
+// pbd status — the heartbeat of every component on the domain (pbd::msg::ComponentStatus on system/status).
+#include "common.hpp"
+
+namespace {
+
+int run(const pbd::cli::Args& args);
+const pbd::cli::Command cmd{"status", "show every component's heartbeat: machine, process, pid, state, reason, age",
+                            "  pbd status [--domain N | --composition FILE [--machine M]] [--wait S]\n"
+                            "    --wait S   listen this long (default 2 s)",
+                            &run};
+
+int run(const pbd::cli::Args& all) {
+  pbd::inspect::Target target;
+  pbd::cli::Args args;
+  int rc = 0;
+  if (!pbd::cli::fw::target_options(cmd, all, target, args, rc)) return rc;
+  double wait = 2.0;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--wait") {
+      auto v = pbd::cli::fw::value(cmd, args, i, rc);
+      if (!v || !pbd::cli::fw::seconds(cmd, "--wait", *v, wait, rc)) return rc;
+    } else {
+      return pbd::cli::usage_error(cmd, "unknown argument " + args[i]);
+    }
+  }
+  const auto rows = pbd::inspect::collect_status(target, wait);
+  std::cout << "# " << rows.size() << " component" << (rows.size() == 1 ? "" : "s") << " on " << target.describe() << "\n"
+            << pbd::inspect::status_table(rows);
+  return 0;
+}
+
+}  // namespace

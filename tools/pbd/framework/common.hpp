@@ -1,0 +1,114 @@
+// Shared helpers of the framework subcommands (argument parsing, composition loading).
+#pragma once
+
+#include "../command.hpp"
+
+#include <pbd/composition_loader.hpp>
+
+#include <cstdlib>
+#include <iostream>
+#include <optional>
+#include <string>
+
+namespace pbd::cli::fw {
+
+/// Value of option `name` at args[i + 1] (advances i); nullopt (and a usage error printed) when missing.
+inline std::optional<std::string> value(const Command& c, const Args& args, size_t& i, int& rc) {
+  if (i + 1 >= args.size()) {
+    rc = usage_error(c, args[i] + " needs a value");
+    return std::nullopt;
+  }
+  return args[++i];
+}
+
+/// Parses a number; false when it is not one.
+inline bool to_double(const std::string& s, double& out) {
+  char* end = nullptr;
+  out = std::strtod(s.c_str(), &end);
+  return !s.empty() && *end == '\0';
+}
+
+/// Loads FILE, or the embedded default when FILE is empty. Errors (every one) are printed; nullopt then.
+inline std::optional<Composition> load(const std::string& file, std::ostream& err = std::cerr) {
+  try {
+    if (file.empty()) {
+      Composition c = load_composition_text(default_composition_text(),
+                                            std::string("<embedded:") + default_composition_name() + ">");
+      c.embedded = true;
+      return c;
+    }
+    return load_composition(file);
+  } catch (const CompositionError& e) {
+    for (const auto& d : e.errors()) err << d.str() << "\n";
+    for (const auto& d : e.warnings()) err << d.str() << "\n";
+    err << e.errors().size() << " error" << (e.errors().size() == 1 ? "" : "s") << " in "
+        << (file.empty() ? std::string("the embedded composition") : file) << "\n";
+  } catch (const ConfigError& e) {
+    err << e.what() << "\n";
+  }
+  return std::nullopt;
+}
+
+}  // namespace pbd::cli::fw
+
+#include <pbd/inspect.hpp>
+
+namespace pbd::cli::fw {
+
+/// Parses the shared `--domain N | --composition FILE [--machine M]` options of the inspection commands
+/// (consumes them from args; the rest is returned in `rest`). Returns false after printing a usage error.
+inline bool target_options(const Command& c, const Args& args, inspect::Target& target, Args& rest, int& rc) {
+  std::string file, machine;
+  int domain = -1;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--domain" || a == "--composition" || a == "--machine") {
+      auto v = value(c, args, i, rc);
+      if (!v) return false;
+      if (a == "--domain") {
+        char* end = nullptr;
+        const long d = std::strtol(v->c_str(), &end, 10);
+        if (v->empty() || *end != '\0' || d < 0 || d > 232) {
+          rc = usage_error(c, "--domain needs an integer in 0..232, got " + *v);
+          return false;
+        }
+        domain = static_cast<int>(d);
+      } else {
+        (a == "--composition" ? file : machine) = *v;
+      }
+    } else {
+      rest.push_back(a);
+    }
+  }
+  if (!file.empty() && domain >= 0) {
+    rc = usage_error(c, "give --domain or --composition, not both");
+    return false;
+  }
+  if (!file.empty()) {
+    auto comp = load(file);
+    if (!comp) {
+      rc = 1;
+      return false;
+    }
+    target.composition = *comp;
+    if (!machine.empty() && !comp->machine(machine)) {
+      rc = usage_error(c, "unknown machine `" + machine + "` in " + file);
+      return false;
+    }
+    target.machine = machine.empty() && !comp->machines.empty() ? comp->machines.front().name : machine;
+  } else {
+    target = inspect::domain_target(domain < 0 ? 0 : domain);
+  }
+  return true;
+}
+
+/// Parses seconds > 0 for option `name`.
+inline bool seconds(const Command& c, const std::string& name, const std::string& v, double& out, int& rc) {
+  if (!to_double(v, out) || out <= 0) {
+    rc = usage_error(c, name + " needs seconds > 0, got " + v);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace pbd::cli::fw
