@@ -1,0 +1,56 @@
+// pbd::seds — versioned YAML model files.
+//
+//   format: pbdds-ds-model
+//   version: 1
+//   name, d, k, units, frame, scale, target [d], objective (likelihood|mse),
+//   stability (constraint|parametrised|lyapunov), solver, stability_margin,
+//   priors [K], components: [{mu: [d], sigma: [[row]...], A: [[row]...]}...], P: [[row]...],
+//   training: {k, seed, objective, stability, solver, preprocessing, options: {string: string}},
+//   metrics: {name: number}
+//
+// Every double is written with max_digits10 significant digits (%.17g; ±.inf/.nan as YAML spells them) so
+// save → load reproduces the model bit for bit. Load errors name file, line (1-based) and key.
+#pragma once
+
+#include "pbd/seds/types.hpp"
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+namespace pbd::seds {
+
+/// How a model was trained (free-form where the trainer needs it).
+struct TrainingInfo {
+  int k = 0;                                    ///< number of Gaussians used
+  std::uint64_t seed = 0;                       ///< seed of k-means/EM/optimiser
+  std::string objective;                        ///< "likelihood" or "mse"
+  std::string stability;                        ///< "constraint", "parametrised" or "lyapunov"
+  std::string solver;                           ///< e.g. "ipopt", "nlopt:slsqp"
+  std::string preprocessing;                    ///< TrainingSet::preprocessing record
+  std::map<std::string, std::string> options;   ///< any further settings (solver options, tolerances, data files)
+};
+
+/// Everything a model file holds.
+struct ModelFile {
+  DsModel model;                                ///< the dynamical system (with target, scale, units, frame)
+  TrainingInfo training;                        ///< training settings
+  std::map<std::string, double> metrics;        ///< named figures (e.g. "vrmse": 8.1, units of the model)
+};
+
+/// Serialises to YAML text. Throws Error if the model is invalid (validate(DsModel)).
+std::string format_model(const ModelFile& file);
+/// Parses YAML text; `source` names it in errors ("file.yaml:12: key 'components[2].A': ...").
+ModelFile parse_model(const std::string& text, const std::string& source = "<string>");
+/// Writes a model file (throws Error if it cannot be written).
+void save_model(const std::string& path, const ModelFile& file);
+/// Reads and validates a model file.
+ModelFile load_model(const std::string& path);
+
+/// "likelihood"/"mse" and "constraint"/"parametrised"/"lyapunov" names of the enums (parse throws Error).
+std::string to_string(Objective o);
+std::string to_string(StabilityMode s);
+Objective parse_objective(const std::string& s);
+StabilityMode parse_stability_mode(const std::string& s);
+
+}  // namespace pbd::seds
