@@ -191,7 +191,7 @@ void bench_training(const Config& c) {
                 evals = out.result.evaluations;
                 status = to_string(out.result.status);
                 margin = out.result.stability_margin;
-                if (out.result.status != TrainStatus::Failed) vr = velocity_rmse(out.result.model, out.training);
+                if (out.result.status != TrainStatus::Failed) vr = evaluate_model(out.result.model, out.prepared).overall.vrmse;
               }
             } catch (const std::exception& e) {
               error = e.what();
