@@ -339,7 +339,7 @@ static void delete_netns(const std::string& ns) {
   run({"ip", "netns", "delete", ns}, 10000ms);
 }
 
-NetnsPair::NetnsPair(int subnet) {
+NetnsPair::NetnsPair(int subnet, bool multicast) {
   static std::atomic<int> counter{0};
   const int n = counter++;
   // Remove namespaces left by test runs that died (their pid is in the name and no longer alive).
@@ -359,7 +359,8 @@ NetnsPair::NetnsPair(int subnet) {
   addr_a_ = net + "1";
   addr_b_ = net + "2";
 
-  const std::vector<std::vector<std::string>> steps = {
+  const std::string mc = multicast ? "on" : "off";
+  std::vector<std::vector<std::string>> steps = {
       {"ip", "netns", "add", ns_a_},
       {"ip", "netns", "add", ns_b_},
       {"ip", "-n", ns_a_, "link", "add", veth_a_, "type", "veth", "peer", "name", veth_b_, "netns", ns_b_},
@@ -367,12 +368,13 @@ NetnsPair::NetnsPair(int subnet) {
       {"ip", "-n", ns_b_, "addr", "add", addr_b_ + "/24", "dev", veth_b_},
       {"ip", "-n", ns_a_, "link", "set", "lo", "up"},
       {"ip", "-n", ns_b_, "link", "set", "lo", "up"},
-      {"ip", "-n", ns_a_, "link", "set", veth_a_, "up", "multicast", "on"},
-      {"ip", "-n", ns_b_, "link", "set", veth_b_, "up", "multicast", "on"},
-      // Multicast (SPDP) leaves through the veth: the namespaces have no default route.
-      {"ip", "-n", ns_a_, "route", "add", "224.0.0.0/4", "dev", veth_a_},
-      {"ip", "-n", ns_b_, "route", "add", "224.0.0.0/4", "dev", veth_b_},
+      {"ip", "-n", ns_a_, "link", "set", veth_a_, "up", "multicast", mc},
+      {"ip", "-n", ns_b_, "link", "set", veth_b_, "up", "multicast", mc},
   };
+  if (multicast) {   // multicast (SPDP) leaves through the veth: the namespaces have no default route
+    steps.push_back({"ip", "-n", ns_a_, "route", "add", "224.0.0.0/4", "dev", veth_a_});
+    steps.push_back({"ip", "-n", ns_b_, "route", "add", "224.0.0.0/4", "dev", veth_b_});
+  }
   for (const auto& step : steps) {
     if (run(step, 10000ms) != 0) {
       std::string cmd;

@@ -113,7 +113,9 @@ class NetnsPair {
 public:
   /// Empty string if the namespace tests can run here, otherwise why not (for GTEST_SKIP).
   static std::string unavailable_reason();
-  explicit NetnsPair(int subnet);   ///< subnet: 1..254, the S in 10.201.S.x
+  /// subnet: 1..254, the S in 10.201.S.x. multicast = false: the veth carries no multicast at all (no
+  /// multicast flag, no multicast route), so only unicast discovery can work.
+  explicit NetnsPair(int subnet, bool multicast = true);
   ~NetnsPair();
   NetnsPair(const NetnsPair&) = delete;
   NetnsPair& operator=(const NetnsPair&) = delete;

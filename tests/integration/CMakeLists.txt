@@ -1,0 +1,39 @@
+# Integration tests: compositions run through the real `pbd` program (one process, several processes,
+# two network namespaces, an out-of-tree plugin) and fault tests (kill/restart, late joiner, failure exit).
+# One GoogleTest executable; the tests drive `pbd` as child processes and need no link to the runtime.
+# Domains 180..229 (tests/README.md). Namespace tests need root and are serialised (RESOURCE_LOCK netns).
+if(NOT PBD_WITH_FRAMEWORK)
+  return()
+endif()
+
+add_executable(integration_tests
+  support/harness.cpp
+  support/composition_run.cpp
+  test_same_data.cpp
+  test_faults.cpp)
+target_include_directories(integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(integration_tests PRIVATE GTest::gtest GTest::gtest_main yaml-cpp Threads::Threads pbd::warnings)
+target_compile_definitions(integration_tests PRIVATE
+  PBD_ITEST_PBD_CLI="$<TARGET_FILE:pbd>"
+  PBD_ITEST_BUILD_DIR="${CMAKE_BINARY_DIR}"
+  PBD_ITEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  PBD_ITEST_CMAKE="${CMAKE_COMMAND}"
+  PBD_ITEST_CXX="${CMAKE_CXX_COMPILER}"
+  PBD_ITEST_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+# The tests run `pbd` (and the plugin project links the exported runtime): build them first.
+add_dependencies(integration_tests pbd)
+foreach(_t pbd_runtime pbd_idl)
+  if(TARGET ${_t})
+    add_dependencies(integration_tests ${_t})
+  endif()
+endforeach()
+
+# Network-namespace tests (suite names starting with Netns) hold the `netns` lock; the others run freely.
+gtest_discover_tests(integration_tests
+  TEST_FILTER "Netns*"
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS "integration;netns" RESOURCE_LOCK netns TIMEOUT 150)
+gtest_discover_tests(integration_tests
+  TEST_FILTER "*-Netns*"
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS "integration" TIMEOUT 180)
