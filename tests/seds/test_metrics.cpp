@@ -92,7 +92,6 @@ TEST(Metrics, ExactModelHasZeroErrors) {
     EXPECT_LT(d.swept_area, 1e-9);
     EXPECT_LT(d.frechet, 1e-9);
     EXPECT_LT(d.dtw, 1e-6);
-    EXPECT_NEAR(d.final_error, demos.demos[0].pos.col(2000).norm() * 0 + d.final_error, 0);
     EXPECT_TRUE(d.converged);
     EXPECT_GT(d.time_to_converge, 1.0);
   }
