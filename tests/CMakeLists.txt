@@ -1,7 +1,11 @@
 # Tests by folder, beside what they test: tests/<area>/CMakeLists.txt.
+# Without the framework (-DPBD_WITH_FRAMEWORK=OFF) only the learning core's suites are built.
+set(_pbd_learning_only_tests seds cli)
 file(GLOB _pbd_test_dirs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
 list(SORT _pbd_test_dirs)
 foreach(_f ${_pbd_test_dirs})
   get_filename_component(_d ${_f} DIRECTORY)
-  add_subdirectory(${_d})
+  if(PBD_WITH_FRAMEWORK OR _d IN_LIST _pbd_learning_only_tests)
+    add_subdirectory(${_d})
+  endif()
 endforeach()
