@@ -491,7 +491,7 @@ WriteResult WriterPort::write(const void* sample) {
     core_.writes_refused.fetch_add(1, std::memory_order_relaxed);
     return WriteResult::NotBound;
   }
-  if (writer_->write(const_cast<void*>(sample)) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+  if (!writer_->write(const_cast<void*>(sample))) {   // Fast DDS 2.9: write(void*) returns bool
     core_.writes_refused.fetch_add(1, std::memory_order_relaxed);
     return WriteResult::Error;
   }

@@ -47,9 +47,11 @@ void apply_common(const QosSpec& q, dds::ReliabilityQosPolicy& rel, dds::Durabil
   const int32_t depth = std::max<int32_t>(q.depth, 1);
   hist.kind = q.history == QosSpec::History::KeepAll ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   hist.depth = depth;
-  res.max_instances = 1024;
+  // Limits consistent with Fast DDS's check (max_samples >= max_instances * max_samples_per_instance);
+  // memory is allocated as needed (allocated_samples is only the initial reservation).
+  res.max_instances = 256;
   res.max_samples_per_instance = q.history == QosSpec::History::KeepAll ? 10000 : depth;
-  res.max_samples = q.history == QosSpec::History::KeepAll ? 10000 : std::max(depth * 64, 1024);
+  res.max_samples = res.max_instances * res.max_samples_per_instance;
   res.allocated_samples = std::min(depth, 64);
   if (q.deadline_s > 0) {
     deadline.period = seconds(q.deadline_s);
@@ -314,7 +316,12 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
   }
 
   try {
-    d.participant = create_participant(d.composition, d.machine, "pbd/" + d.composition.name + "/" + d.proc->name);
+    int index = 0;   // the process index: a participant id unique in the composition (unicast peers)
+    while (&d.composition.processes[static_cast<size_t>(index)] != d.proc) {
+      ++index;
+    }
+    d.participant = create_participant(d.composition, d.machine, "pbd/" + d.composition.name + "/" + d.proc->name,
+                                       false, d.composition.dds.discovery == DiscoveryMode::Unicast ? index : -1);
     d.publisher = d.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr, dds::StatusMask::none());
     d.subscriber = d.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT, nullptr, dds::StatusMask::none());
     if (!d.publisher || !d.subscriber) {

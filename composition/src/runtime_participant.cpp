@@ -9,6 +9,8 @@
 
 #include <set>
 
+#include <unistd.h>
+
 namespace pbd {
 
 namespace dds = eprosima::fastdds::dds;
@@ -65,7 +67,8 @@ const MachineSpec& machine_of(const Composition& c, const std::string& machine, 
 }  // namespace
 
 dds::DomainParticipantQos make_participant_qos(const Composition& composition, const std::string& machine,
-                                               const std::string& participant_name, bool introspection) {
+                                               const std::string& participant_name, bool introspection,
+                                               int participant_id) {
   load_qos_profiles(composition);   // before any QoS is read: the XML default profile applies below
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos = factory->get_default_participant_qos();
@@ -78,6 +81,9 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
   disc.initial_announcements.count = 5;
   disc.initial_announcements.period = eprosima::fastrtps::Duration_t(0.1);
 
+  if (participant_id >= 0) {
+    qos.wire_protocol().participant_id = participant_id;
+  }
   switch (composition.dds.discovery) {
     case DiscoveryMode::Multicast:
       break;
@@ -85,7 +91,11 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
       const MachineSpec& me = machine_of(composition, machine, "unicast");
       // Initial peers: every machine, at the well-known metatraffic unicast ports of the first
       // participants of the domain (RTPS: 7400 + 250 * domain + 10 + 2 * participant id).
-      const uint32_t ids = static_cast<uint32_t>(composition.processes.size()) + 4;
+      const uint32_t ids = static_cast<uint32_t>(composition.processes.size()) + 8;
+      if (participant_id < 0) {
+        qos.wire_protocol().participant_id =
+            static_cast<int32_t>(composition.processes.size() + static_cast<size_t>(::getpid()) % 8);
+      }
       const uint32_t base = 7400 + 250 * static_cast<uint32_t>(composition.dds.domain) + 10;
       builtin.initialPeersList.clear();
       std::set<std::string> seen;
@@ -135,8 +145,10 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
 }
 
 dds::DomainParticipant* create_participant(const Composition& composition, const std::string& machine,
-                                           const std::string& participant_name, bool introspection) {
-  const dds::DomainParticipantQos qos = make_participant_qos(composition, machine, participant_name, introspection);
+                                           const std::string& participant_name, bool introspection,
+                                           int participant_id) {
+  const dds::DomainParticipantQos qos =
+      make_participant_qos(composition, machine, participant_name, introspection, participant_id);
   if (composition.dds.domain < 0 || composition.dds.domain > 232) {
     throw ConfigError("DDS domain " + std::to_string(composition.dds.domain) + " is outside 0..232");
   }

@@ -7,5 +7,6 @@ pbd_add_gtest(runtime_tests
   SOURCES test_declare.cpp test_executor.cpp test_host.cpp test_components.cpp
   LIBS pbd::runtime pbd::components_builtin
   LABELS runtime)
-target_compile_definitions(runtime_tests PRIVATE PBD_TEST_PLUGIN="$<TARGET_FILE:pbd_test_plugin>")
+target_compile_definitions(runtime_tests PRIVATE PBD_TEST_PLUGIN="$<TARGET_FILE:pbd_test_plugin>"
+  PBD_QOS_FILE="${PROJECT_SOURCE_DIR}/config/qos/pbdds.xml")
 add_dependencies(runtime_tests pbd_test_plugin)

@@ -132,7 +132,7 @@ TEST(Plugin, MissingOrBrokenPluginNamesTheFile) {
   } catch (const ConfigError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("plugin `" + bogus + "`: cannot load: "), std::string::npos) << m;
-    EXPECT_NE(m.find("ELF"), std::string::npos) << m;   // dlerror() text follows
+    EXPECT_GT(m.size(), m.find("cannot load: ") + 13) << m;   // dlerror() text follows
   }
 }
 

@@ -118,9 +118,16 @@ TEST(FakeClock, SourceToSinkWithoutSleeping) {
   ProcessHost host(comp, "p", opts);
   ASSERT_TRUE(host.start().ok);
   auto* sink = dynamic_cast<examples::ExampleSink*>(host.component("sink"));
-  clock->advance(std::chrono::milliseconds(100));   // 10 ticks; delivery is synchronous and inline
-  EXPECT_EQ(sink->summary().ok, 10u);
+  auto* source = dynamic_cast<examples::ExampleSource*>(host.component("source"));
+  // Matching of local endpoints is asynchronous in Fast DDS: a volatile reader misses what was
+  // written before it matched. Wait for it (real time) before moving the fake time.
+  ASSERT_TRUE(wait_until([&] { return source->matched() == 1 && sink->matched() == 1; }));
+  clock->advance(std::chrono::milliseconds(100));   // exactly 10 ticks
+  EXPECT_EQ(source->sent(), 10u);
+  ASSERT_TRUE(wait_until([&] { return sink->summary().ok == 10; }));   // delivery itself is DDS's
   clock->advance(std::chrono::seconds(1));
+  EXPECT_EQ(source->sent(), 20u);
+  ASSERT_TRUE(wait_until([&] { return sink->summary().ok == 20; }));
   const auto s = sink->summary();
   EXPECT_EQ(s.ok, 20u);
   EXPECT_EQ(s.bad, 0u);

@@ -39,7 +39,8 @@ TEST(Host, SourceToSinkInOneParticipant) {
                                               {"expected_source", std::string("src")}, {"report", report}}),
                                make_instance("example_source", "source",
                                              {{"rate_hz", 1000.0}, {"count", int64_t{200}}, {"seed", int64_t{7}},
-                                              {"source", std::string("src")}, {"payload_bytes", int64_t{1000}}})})});
+                                              {"source", std::string("src")}, {"payload_bytes", int64_t{1000}},
+                                              {"wait_for_readers", int64_t{1}}})})});
   ProcessHost host(comp, "p", quiet_options());
   ASSERT_TRUE(host.start().ok);
   auto* sink = dynamic_cast<examples::ExampleSink*>(host.component("sink"));
@@ -69,9 +70,13 @@ TEST(Host, SinkDetectsAWrongSeed) {
   opts.min_level = Logger::Level::Error;
   ProcessHost host(comp, "p", opts);
   ASSERT_TRUE(host.start().ok);
+  auto* source = dynamic_cast<examples::ExampleSource*>(host.component("source"));
+  auto* sink = dynamic_cast<examples::ExampleSink*>(host.component("sink"));
+  ASSERT_TRUE(wait_until([&] { return source->matched() == 1 && sink->matched() == 1; }));
   clock->advance(std::chrono::seconds(1));
-  auto s = dynamic_cast<examples::ExampleSink*>(host.component("sink"))->summary();
-  EXPECT_EQ(s.bad, 5u);
+  ASSERT_TRUE(wait_until([&] { return sink->summary().received == 5; })) << sink->summary().received;
+  auto s = sink->summary();
+  EXPECT_EQ(s.bad, 5u) << "received " << s.received << " ok " << s.ok;
   EXPECT_EQ(s.missing, 5u);
   EXPECT_NE(s.first_bad.find("seq 0: values[0]"), std::string::npos) << s.first_bad;
 }
@@ -142,7 +147,8 @@ TEST(Lifecycle, ExceptionInACallbackIsolatesTheComponent) {
   auto comp = make_composition(
       114, {make_process("p", {make_instance("test_probe", "fragile", {{"throw_at", int64_t{3}}}),
                                make_instance("example_sink", "sink", {{"expected_count", int64_t{10}}}),
-                               make_instance("example_source", "source", {{"rate_hz", 200.0}, {"count", int64_t{10}}})})});
+                               make_instance("example_source", "source",
+                                             {{"rate_hz", 200.0}, {"count", int64_t{10}}, {"wait_for_readers", int64_t{2}}})})});
   auto opts = quiet_options();
   opts.min_level = Logger::Level::Error;
   opts.log_sink = [](Logger::Level, const std::string&, const std::string&) {};
@@ -182,7 +188,8 @@ TEST(Durability, LateJoinerGetsTheLatchedSampleOnActivation) {
 TEST(Heartbeat, StatusCarriesStateCountersAndIdentity) {
   auto comp = make_composition(
       116, {make_process("work", {make_instance("example_sink", "sink", {{"expected_count", int64_t{5}}}),
-                                  make_instance("example_source", "source", {{"rate_hz", 500.0}, {"count", int64_t{5}}})}),
+                                  make_instance("example_source", "source",
+                                                {{"rate_hz", 500.0}, {"count", int64_t{5}}, {"wait_for_readers", int64_t{1}}})}),
             make_process("monitor", {make_instance("test_status_probe", "status")})});
   ProcessHost monitor(comp, "monitor", quiet_options());
   ASSERT_TRUE(monitor.configure_all().ok);   // its input is declared when_inactive
@@ -230,16 +237,45 @@ TEST(Host, PluginComponentRunsInTheHost) {
                                make_instance("example_source", "source", {{"rate_hz", 500.0}, {"count", int64_t{5}}})})});
   comp.plugins.push_back(PBD_TEST_PLUGIN);
   ProcessHost host(comp, "p", quiet_options());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));   // local matching is asynchronous in Fast DDS
   ASSERT_TRUE(host.start().ok);
   auto* probe = dynamic_cast<TestProbe*>(host.component("probe"));
   ASSERT_TRUE(wait_until([&] { return probe->seqs().size() == 5; }));
   EXPECT_EQ(probe->seqs(), (std::vector<uint64_t>{0, 1, 2, 3, 4}));
 }
 
+TEST(Host, XmlProfilesOverridePortQos) {
+  auto comp = make_composition(
+      121, {make_process("p", {make_instance("example_sink", "sink", {{"expected_count", int64_t{300}}}),
+                               make_instance("example_source", "source",
+                                             {{"rate_hz", 5000.0}, {"count", int64_t{300}}, {"wait_for_readers", int64_t{1}}})})});
+  comp.dds.qos_file = PBD_QOS_FILE;
+  comp.processes[0].components[0].qos_profiles["in"] = "pbd.event_deep.reader";
+  comp.processes[0].components[1].qos_profiles["out"] = "pbd.event_deep.writer";
+  {
+    ProcessHost host(comp, "p", quiet_options());
+    ASSERT_TRUE(host.start().ok);
+    auto* sink = dynamic_cast<examples::ExampleSink*>(host.component("sink"));
+    EXPECT_TRUE(wait_until([&] { return sink->summary().complete; }));
+  }
+  comp.processes[0].components[0].qos_profiles["in"] = "pbd.no_such.reader";
+  try {
+    ProcessHost host(comp, "p", quiet_options());
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("component `sink` port `in`: no data reader profile `pbd.no_such.reader`"),
+              std::string::npos)
+        << e.what();
+  }
+  auto broken = comp;
+  broken.dds.qos_file = "/nonexistent/qos.xml";
+  EXPECT_THROW(make_participant_qos(broken, "local"), ConfigError);
+}
+
 TEST(Discovery, UnicastBetweenTwoParticipants) {
   auto comp = make_composition(
       119, {make_process("a", {make_instance("example_source", "source",
-                                             {{"rate_hz", 200.0}, {"count", int64_t{20}}, {"wait_for_readers", int64_t{1}}})}),
+                                             {{"rate_hz", 50.0}, {"count", int64_t{20}}, {"wait_for_readers", int64_t{1}}})}),
             make_process("b", {make_instance("example_sink", "sink", {{"expected_count", int64_t{20}}})})});
   comp.dds.discovery = DiscoveryMode::Unicast;
   const auto qos = make_participant_qos(comp, "local");

@@ -108,16 +108,21 @@ void load_qos_profiles(const Composition& composition);
 /// for Multicast) joins the composition's domain: XML default participant profile, then discovery mode,
 /// locators and lease announcement from composition.dds. `introspection` (CLI tools such as
 /// `pbd topics`) makes a discovery-server client a SUPER_CLIENT so that it sees every endpoint.
+/// `participant_id` (-1: automatic) fixes the RTPS participant id; in Unicast mode the initial peers
+/// are the well-known ports of ids 0 .. processes + 7 on every machine, so a process host uses its
+/// process index and a tool (id -1) gets one of the 8 ids after the processes.
 eprosima::fastdds::dds::DomainParticipantQos make_participant_qos(const Composition& composition,
                                                                   const std::string& machine,
                                                                   const std::string& participant_name = "pbd",
-                                                                  bool introspection = false);
+                                                                  bool introspection = false,
+                                                                  int participant_id = -1);
 
 /// Creates the participant with make_participant_qos (throws ConfigError when Fast DDS refuses).
 eprosima::fastdds::dds::DomainParticipant* create_participant(const Composition& composition,
                                                               const std::string& machine,
                                                               const std::string& participant_name,
-                                                              bool introspection = false);
+                                                              bool introspection = false,
+                                                              int participant_id = -1);
 
 /// Runs the components of one process. Not copyable; destroying it shuts down.
 class ProcessHost {

@@ -36,6 +36,7 @@ public:
   void on_shutdown() override;
 
   ExampleSinkSummary summary() const;   ///< thread-safe snapshot
+  int matched() const { return in_.matched(); }   ///< writers matched by the input
 
 private:
   void on_sample(const pbd::msg::ExampleSample& s);

@@ -26,6 +26,7 @@ public:
   void on_shutdown() override;
 
   uint64_t sent() const { return sent_.load(); }   ///< samples written so far
+  int matched() const { return out_.matched(); }    ///< readers matched by the output
 
 private:
   void tick();
