@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <chrono>
 #include <cstring>
 #include <iomanip>
@@ -290,7 +291,9 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
       const double left = t0 + o.duration_s - clock.now_s();
       if (left <= 0) {
         duration_done = true;
-        sup.shutdown("duration of " + std::to_string(o.duration_s) + " s elapsed");
+        char d[32];
+        std::snprintf(d, sizeof d, "%g", o.duration_s);
+        sup.shutdown(std::string("duration of ") + d + " s elapsed");
         continue;
       }
       if (wait < 0 || left < wait) wait = left;

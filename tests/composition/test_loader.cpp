@@ -149,7 +149,9 @@ TEST_F(Loader, EveryBadFileIsRefusedWithFileLineAndKey) {
             // The rendered text is FILE:LINE:COL: key `K`: message.
             const std::string prefix = f.string() + ":" + std::to_string(x.line) + ":";
             EXPECT_EQ(d.str().rfind(prefix, 0), 0u) << d.str();
-            if (!x.key.empty()) EXPECT_NE(d.str().find(" key `" + x.key + "`: "), std::string::npos) << d.str();
+            if (!x.key.empty()) {
+              EXPECT_NE(d.str().find(" key `" + x.key + "`: "), std::string::npos) << d.str();
+            }
             EXPECT_GT(d.where.column, 0) << d.str();
           }
         }
