@@ -27,6 +27,24 @@ void pack_lower(const Eigen::MatrixXd& L, int n, double* p) {
   for (int j = 0; j < n; ++j)
     for (int i = j; i < n; ++i) *p++ = L(i, j);
 }
+// Covariance factors use a log-diagonal: L_ii = exp(p_ii) (positive, scale-invariant conditioning).
+void unpack_chol(const double* p, int n, Eigen::MatrixXd& L) {
+  L.setZero(n, n);
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) {
+      L(i, j) = i == j ? std::exp(*p) : *p;
+      ++p;
+    }
+}
+void pack_chol(const Eigen::MatrixXd& L, int n, double* p) {
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) *p++ = i == j ? std::log(L(i, j)) : L(i, j);
+}
+// Gradient w.r.t. the packed factor from dJ/dL (full n×n) and L: diagonal entries get the factor L_ii.
+void pack_chol_grad(const Eigen::MatrixXd& dL, const Eigen::MatrixXd& L, int n, double* p) {
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) *p++ = i == j ? dL(i, j) * L(i, j) : dL(i, j);
+}
 // Strictly upper n×n matrix ↔ packed column-major strict-upper entries.
 void unpack_strict_upper(const double* p, int n, Eigen::MatrixXd& S) {
   S.setZero(n, n);
@@ -131,14 +149,14 @@ struct SedsProblem::Impl {
       c.log_prior = p[0] - lse;
       c.mu = Eigen::Map<const Eigen::VectorXd>(p + 1, d);
       if (joint_chol) {
-        unpack_lower(p + off_L, D, c.L);
+        unpack_chol(p + off_L, D, c.L);
         c.Sig.noalias() = c.L * c.L.transpose();
         c.Sig.diagonal().array() += eps;
         c.Sx = c.Sig.topLeftCorner(d, d);
         c.Sx_inv = c.Sx.llt().solve(Id);
         c.A.noalias() = c.Sig.bottomLeftCorner(d, d) * c.Sx_inv;
       } else {
-        unpack_lower(p + off_L, d, c.L);
+        unpack_chol(p + off_L, d, c.L);
         c.Sx.noalias() = c.L * c.L.transpose();
         c.Sx.diagonal().array() += eps;
         c.Sx_inv = c.Sx.llt().solve(Id);
@@ -152,7 +170,7 @@ struct SedsProblem::Impl {
           c.A = Eigen::Map<const Eigen::MatrixXd>(p + off_A, d, d);
         }
         if (obj == Objective::Likelihood) {  // Parametrised likelihood: build the joint
-          unpack_lower(p + off_N, d, c.N);
+          unpack_chol(p + off_N, d, c.N);
           c.Sig.resize(D, D);
           c.Sig.topLeftCorner(d, d) = c.Sx;
           c.Sig.bottomLeftCorner(d, d).noalias() = c.A * c.Sx;
@@ -170,7 +188,7 @@ struct SedsProblem::Impl {
     }
     if (mode == StabilityMode::Lyapunov) {
       Eigen::MatrixXd Qm;
-      unpack_lower(th.data() + off_Q, d, Qm);
+      unpack_chol(th.data() + off_Q, d, Qm);
       Eigen::MatrixXd P0m = Qm * Qm.transpose();
       P0m.diagonal().array() += eps;
       Pout = (d / P0m.trace()) * P0m;
@@ -197,7 +215,7 @@ struct SedsProblem::Impl {
       H.bottomLeftCorner(d, d) += gAS;
       H.topLeftCorner(d, d).noalias() -= c.A.transpose() * gAS;
       const Eigen::MatrixXd dL = (H + H.transpose()) * c.L;
-      pack_lower(dL, D, out + off_L);
+      pack_chol_grad(dL, c.L, D, out + off_L);
       return;
     }
     Eigen::MatrixXd Hx;
@@ -210,12 +228,12 @@ struct SedsProblem::Impl {
       Hx.noalias() += 2.0 * c.A.transpose() * Gvx;
       Hx.noalias() += c.A.transpose() * Gvv * c.A;
       const Eigen::MatrixXd dN = (Gvv + Gvv.transpose()) * c.N;
-      pack_lower(dN, d, out + off_N);
+      pack_chol_grad(dN, c.N, d, out + off_N);
     } else {
       Hx = G;
     }
     const Eigen::MatrixXd dL = (Hx + Hx.transpose()) * c.L;
-    pack_lower(dL, d, out + off_L);
+    pack_chol_grad(dL, c.L, d, out + off_L);
     if (mode == StabilityMode::Parametrised) {
       const Eigen::MatrixXd dM = -(gA + gA.transpose()) * c.M;
       pack_lower(dM, d, out + off_M);
@@ -330,7 +348,7 @@ struct SedsProblem::Impl {
     Eigen::MatrixXd Qm, P0m;
     double tau = 1.0;
     if (mode == StabilityMode::Lyapunov) {
-      unpack_lower(th.data() + off_Q, d, Qm);
+      unpack_chol(th.data() + off_Q, d, Qm);
       P0m = Qm * Qm.transpose();
       P0m.diagonal().array() += eps;
       tau = P0m.trace();
@@ -349,7 +367,7 @@ struct SedsProblem::Impl {
         Eigen::MatrixXd H = (d / tau) * gP;
         H.diagonal().array() -= (d / (tau * tau)) * gP.cwiseProduct(P0m).sum();
         const Eigen::MatrixXd dQ = (H + H.transpose()) * Qm;
-        pack_lower(dQ, d, row.data() + off_Q);
+        pack_chol_grad(dQ, Qm, d, row.data() + off_Q);
       } else {
         gA = 2.0 * v * v.transpose();
       }
@@ -421,12 +439,12 @@ Eigen::VectorXd SedsProblem::pack(const Gmm& g, const Eigen::MatrixXd& Pin) cons
     Eigen::MatrixXd Sreg = S;
     Sreg.diagonal().array() -= I.eps;
     if (I.joint_chol) {
-      pack_lower(chol_clamped(Sreg, floor), 2 * d, p + I.off_L);
+      pack_chol(chol_clamped(Sreg, floor), 2 * d, p + I.off_L);
       continue;
     }
     const Eigen::MatrixXd Sx = S.topLeftCorner(d, d);
     const Eigen::MatrixXd A = S.bottomLeftCorner(d, d) * Sx.inverse();
-    pack_lower(chol_clamped(Sreg.topLeftCorner(d, d), floor), d, p + I.off_L);
+    pack_chol(chol_clamped(Sreg.topLeftCorner(d, d), floor), d, p + I.off_L);
     if (I.mode == StabilityMode::Parametrised) {
       Eigen::MatrixXd C = -0.5 * (A + A.transpose());
       C.diagonal().array() -= I.epsA;
@@ -436,7 +454,7 @@ Eigen::VectorXd SedsProblem::pack(const Gmm& g, const Eigen::MatrixXd& Pin) cons
       if (I.obj == Objective::Likelihood) {
         Eigen::MatrixXd R = S.bottomRightCorner(d, d) - A * S.topRightCorner(d, d);
         R.diagonal().array() -= I.eps;
-        pack_lower(chol_clamped(R, floor), d, p + I.off_N);
+        pack_chol(chol_clamped(R, floor), d, p + I.off_N);
       }
     } else {
       Eigen::Map<Eigen::MatrixXd>(p + I.off_A, d, d) = A;
@@ -446,7 +464,7 @@ Eigen::VectorXd SedsProblem::pack(const Gmm& g, const Eigen::MatrixXd& Pin) cons
     Eigen::MatrixXd Pm = Pin.size() ? Pin : Eigen::MatrixXd::Identity(d, d);
     if (Pm.rows() != d || Pm.cols() != d) throw Error("SEDS: Lyapunov P must be d×d");
     Pm *= d / Pm.trace();
-    pack_lower(chol_clamped(Pm, 1e-9), d, th.data() + I.off_Q);
+    pack_chol(chol_clamped(Pm, 1e-9), d, th.data() + I.off_Q);
   }
   return th;
 }

@@ -8,7 +8,9 @@
 //  * Objective::Mse         J = (1/2T) Σ_t ‖f(ξ_t) − ξ̇_t‖²
 // Priors are always a softmax over K free logits (exact gradient, no normalisation constraint).
 //
-// Parametrisations (θ, per component k unless noted; "lower" = lower-triangular incl. diagonal):
+// Parametrisations (θ, per component k unless noted; "lower" = lower-triangular incl. diagonal; the
+// Cholesky factors L, L_ξ, N, Q store log L_ii on the diagonal, so they are positive and the problem is
+// invariant to the scale of each variance; M and S are stored plainly):
 //  * Likelihood + Constraint/Lyapunov: logit, μ_ξ (d), lower Cholesky L of the full 2d×2d Σ = L Lᵀ + εI.
 //  * Likelihood + Parametrised: logit, μ_ξ, lower L_ξ (Σ_ξ = L Lᵀ + εI), lower M, strictly-upper S,
 //    lower N; A = −(M Mᵀ + ε_A I) + (S − Sᵀ), Σ_ξ̇ξ = A Σ_ξ, Σ_ξ̇ = A Σ_ξ Aᵀ + N Nᵀ + εI.
