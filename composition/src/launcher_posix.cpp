@@ -202,7 +202,13 @@ private:
 }  // namespace
 
 int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) {
-  const std::string exe = o.self_exe.empty() ? std::string("/proc/self/exe") : o.self_exe;
+  // The program itself, by its real path (so that `ps` shows `.../pbd container FILE --process NAME`).
+  std::string exe = o.self_exe;
+  if (exe.empty()) {
+    char buf[4096];
+    const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+    exe = n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string("/proc/self/exe");
+  }
   if (!o.machine.empty() && !c.machine(o.machine)) {
     std::string names;
     for (const auto& m : c.machines) names += (names.empty() ? "" : ", ") + m.name;
