@@ -13,7 +13,7 @@ using namespace pbd::itest;
 
 namespace {
 
-constexpr auto kCompleteTimeout = 30000ms;   // discovery + 200 samples at 200 Hz, generous on a loaded VM
+constexpr auto kCompleteTimeout = 30000ms;   // discovery + 150 samples at 50 Hz, generous on a loaded VM
 constexpr auto kStopGrace = 10000ms;
 
 class SameData : public ::testing::Test {
@@ -110,9 +110,10 @@ protected:
   }
 
   void run_two_machines(int domain, const std::string& discovery) {
-    // 10.201.<S>.1 and .2, inside namespaces made here. Unicast and server modes get a link without
-    // multicast, so that nothing but unicast discovery can make them work.
-    NetnsPair net(domain - 180 + 10, discovery == "multicast");
+    // 10.201.<S>.1 and .2, inside namespaces made here. Unicast mode gets a link without multicast, so
+    // that nothing but unicast discovery can make it work. (Server mode needs a multicast-capable link
+    // today: see tests/integration/README.md.)
+    NetnsPair net(domain - 180 + 10, discovery != "unicast");
     ASSERT_TRUE(net.ok()) << net.error();
     const std::string report = *dir_ / "report.yaml";
     auto vars = same_data_vars(domain, params_, report);

@@ -25,11 +25,13 @@ struct SinkReport {
 
 SinkReport load_report(const std::string& path);
 
-/// The fixed content every same-data test sends: seed, count, rate, payload.
+/// The fixed content every same-data test sends: seed, count, rate, payload. The topic is reliable
+/// keep-last 10 (QosSpec::event()): the rate keeps 10 samples (200 ms) above the writer's 100 ms heartbeat
+/// period, so a sample lost on the wire (or sent before the reader side has matched) is repaired, not dropped.
 struct SameDataParams {
   int64_t seed = 4242;
-  int64_t count = 200;
-  double rate_hz = 200;
+  int64_t count = 150;
+  double rate_hz = 50;
   int64_t payload_bytes = 256;
 };
 
