@@ -208,7 +208,7 @@ TrainingSet nonlinear_system_data() {
 TEST(SedsTrain, LearnsAKnownNonlinearSystemWithSmallVelocityError) {
   const TrainingSet ts = nonlinear_system_data();
   const Gmm g = em_guess(ts, 4);
-  SedsOptions o;  // defaults: Ipopt where available, likelihood + constraints
+  SedsOptions o;  // defaults: Solver::Auto, constraints
   o.objective = Objective::Mse;
   o.max_iterations = 300;
   const SedsResult r = train_seds(ts, g, o);

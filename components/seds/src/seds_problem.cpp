@@ -111,6 +111,8 @@ struct SedsProblem::Impl {
   std::vector<Eigen::MatrixXd> AX;  // K of d×T (Mse)
   Eigen::MatrixXd F, E;        // d×T
   Eigen::MatrixXd coef;        // K×T
+  Eigen::MatrixXd Linv;        // D×D
+  Eigen::VectorXd Lm;          // D
 
   void layout() {
     nc = 1 + d;
@@ -255,17 +257,23 @@ struct SedsProblem::Impl {
       const Eigen::MatrixXd& Lc = llt.matrixLLT();
       double logdet = 0;
       for (int i = 0; i < D; ++i) logdet += 2.0 * std::log(Lc(i, i));
-      Y = Z.colwise() - c.m;
-      llt.matrixL().solveInPlace(Y);
+      // y_t = L^{-1}(z_t − m) = L^{-1} z_t − L^{-1} m: one small GEMM, no D×T temporary.
+      Linv.setIdentity(D, D);
+      llt.matrixL().solveInPlace(Linv);
+      Lm.noalias() = Linv * c.m;
+      Y.noalias() = Linv * Z;
+      Y.colwise() -= Lm;
       logw.row(k) = (-0.5) * Y.colwise().squaredNorm();
       logw.row(k).array() += c.log_prior - 0.5 * logdet - 0.5 * D * kLog2Pi;
     }
     colmax = logw.colwise().maxCoeff();
-    resp = (logw.rowwise() - colmax).array().exp();
+    resp = logw;
+    resp.rowwise() -= colmax;
+    resp.array() = resp.array().exp();  // contiguous: vectorised exp
     colsum = resp.colwise().sum();
     const double invT = 1.0 / T;
     if (obj == Objective::Likelihood) {
-      const double J = -(colmax.sum() + colsum.array().log().sum()) * invT;
+      const double J = -(colmax.sum() + colsum.array().log().sum()) * invT;  // log-sum-exp per point
       if (!grad) return J;
       grad->setZero(n);
       resp.array().rowwise() /= colsum.array();  // responsibilities γ_kt

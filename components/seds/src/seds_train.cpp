@@ -85,13 +85,10 @@ void check_options(const SedsOptions& o) {
 }
 
 Solver resolve(Solver s, StabilityMode mode) {
+  // Measured on 7×1000-point 2-D problems (see seds.hpp): SLSQP / L-BFGS reach lower costs in 3–10× less
+  // time than Ipopt's limited-memory interior point, whose first quasi-Newton steps leave the feasible set.
   if (s != Solver::Auto) return s;
-#ifdef PBD_WITH_IPOPT
-  (void)mode;
-  return Solver::Ipopt;
-#else
   return mode == StabilityMode::Parametrised ? Solver::NloptLbfgs : Solver::NloptSlsqp;
-#endif
 }
 
 bool derivative_free(Solver s) { return s == Solver::NloptCobyla || s == Solver::NloptBobyqa; }

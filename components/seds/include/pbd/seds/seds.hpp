@@ -37,7 +37,8 @@ namespace pbd::seds {
 
 /// Optimisation back end.
 enum class Solver {
-  Auto,              ///< Ipopt if built with it (PBD_WITH_IPOPT), else NLopt SLSQP (constrained) / L-BFGS
+  Auto,              ///< NLopt SLSQP (Constraint, Lyapunov) / NLopt L-BFGS (Parametrised): fastest and best
+                     ///< measured; Ipopt (L-BFGS Hessian) was 3–10× slower and often ended infeasible
   Ipopt,             ///< Ipopt interior point, exact gradients, limited-memory (L-BFGS) Hessian
   NloptSlsqp,        ///< NLopt LD_SLSQP (sequential quadratic programming, gradients)
   NloptMma,          ///< NLopt LD_MMA (method of moving asymptotes, gradients)
