@@ -22,6 +22,10 @@
 //                  (If the largest eigenvalue is repeated the gradient is a valid subgradient only.)
 //  * Parametrised: λ_max(A_k + A_kᵀ) = −2(λ_min(M Mᵀ) + ε_A) ≤ −δ by construction (ε_A = δ/2); no constraints.
 //  * Lyapunov:     c_k = λ_max(A_kᵀ P + P A_k) + δ ≤ 0; V(x̃) = x̃ᵀ P x̃.
+//
+// Measured (synthetic S-shape, 7 demos × 1000 points, 2-D, K = 6, 500 evaluations, on a shared 2-core machine
+// under load, process CPU time): likelihood SLSQP 0.75 s, Parametrised L-BFGS 0.69 s; MSE SLSQP 0.74 s,
+// L-BFGS 0.82 s; K = 4 likelihood 0.31 s. One cost+gradient pass over 7000 points ≈ 1 ms.
 #pragma once
 
 #include "pbd/seds/gmm.hpp"
