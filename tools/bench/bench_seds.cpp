@@ -1,5 +1,5 @@
 // pbd_bench_seds — figures of the learning core, printed as Markdown:
-//  1. training time for 7 demos × 1000 points in 2-D (synthetic; LAIR and HelloWorld from the shipped data
+//  1. training time for 7 demos × 1000 points in 2-D (resampled by pbd::seds::preprocess) (synthetic; LAIR and HelloWorld from the shipped data
 //     folder when present) for K = 4, 5, 6, every chosen solver and cost: median and worst over repetitions,
 //     velocity RMSE, cost evaluations;
 //  2. f(ξ) per call [ns] for d = 2, 3, 6 with K = 6: DsEvaluator against a naive dynamic-size Eigen GMR
@@ -9,6 +9,8 @@
 #include "pbd/seds/ds.hpp"
 #include "pbd/seds/gmm.hpp"
 #include "pbd/seds/io.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/preprocess.hpp"
 #include "pbd/seds/seds.hpp"
 #include "pbd/seds/synthetic.hpp"
 
@@ -83,35 +85,17 @@ std::string fmt(double v, int prec = 3) {
 // 1. training time
 
 struct Dataset {
-  std::string label;   // what the table says
-  DemoSet demos;       // 7 demos × 1000 points
-  bool shift_to_goal;  // LAIR: the demos end only roughly at a common point
+  std::string label;              // what the table says
+  DemoSet demos;                  // 7 demos (first 7 of the file)
+  PreprocessOptions preprocess;   // every demo resampled to 1000 points uniformly in time (+ dataset defaults)
 };
 
-// First 7 demos of a motion, each resampled to 1000 points (arc-length-free: uniform in time).
-DemoSet seven_by_thousand(const DemoSet& in) {
-  DemoSet out = in;
-  out.demos.resize(std::min<std::size_t>(7, in.demos.size()));
-  for (auto& d : out.demos) {
-    const int n = static_cast<int>(d.pos.cols());
-    const int m = 1000;
-    Demo r;
-    r.source = d.source;
-    r.pos.resize(d.pos.rows(), m);
-    r.t.resize(m);
-    const double t0 = d.t.front(), t1 = d.t.back();
-    int j = 0;
-    for (int i = 0; i < m; ++i) {
-      const double t = t0 + (t1 - t0) * i / (m - 1);
-      while (j + 2 < n && d.t[static_cast<std::size_t>(j + 1)] < t) ++j;
-      const double ta = d.t[static_cast<std::size_t>(j)], tb = d.t[static_cast<std::size_t>(j + 1)];
-      const double w = tb > ta ? std::clamp((t - ta) / (tb - ta), 0.0, 1.0) : 0.0;
-      r.pos.col(i) = (1 - w) * d.pos.col(j) + w * d.pos.col(j + 1);
-      r.t[static_cast<std::size_t>(i)] = t;
-    }
-    d = r;
-  }
-  return out;
+// The preprocessing every data set gets: resampled to 1000 points per demo (uniformly in time) by the core.
+PreprocessOptions thousand_points() {
+  PreprocessOptions p;
+  p.resample = ResampleMode::Time;
+  p.resample_points = 1000;
+  return p;
 }
 
 std::vector<Dataset> datasets(const Config& c) {
@@ -127,15 +111,15 @@ std::vector<Dataset> datasets(const Config& c) {
     o.seed = 11;
     DemoSet d = make_synthetic_demos(o);
     d.name = "synthetic " + to_string(shape);
-    out.push_back({d.name + " (mm)", d, false});
+    out.push_back({d.name + " (mm)", d, thousand_points()});
   }
   struct Real {
     const char* folder;
     const char* motion;
     const char* units;
-    bool shift;
+    BenchDataset kind;
   };
-  for (const Real r : {Real{"LAIR", "capricorn", "px", true}, Real{"HelloWorld", "h", "cm", false}}) {
+  for (const Real r : {Real{"LAIR", "capricorn", "px", BenchDataset::Lair}, Real{"HelloWorld", "h", "cm", BenchDataset::HelloWorld}}) {
     const fs::path f = fs::path(c.data_dir) / r.folder / "csv" / (std::string(r.motion) + ".csv");
     if (!fs::exists(f)) {
       std::cout << "> " << r.folder << ": " << f.string() << " not found — skipped (give --data DIR).\n";
@@ -148,7 +132,11 @@ std::vector<Dataset> datasets(const Config& c) {
       std::cout << "> " << d.name << ": only " << d.demos.size() << " demos — skipped.\n";
       continue;
     }
-    out.push_back({d.name + " (" + r.units + ")", seven_by_thousand(d), r.shift});
+    d.demos.resize(7);
+    BenchOptions bo;  // the bench's own defaults of that dataset kind (LAIR: shift to goal, Savitzky–Golay)
+    bo.dataset = r.kind;
+    bo.train.preprocess = thousand_points();
+    out.push_back({d.name + " (" + r.units + ")", d, with_dataset_defaults(bo).train.preprocess});
   }
   return out;
 }
@@ -169,8 +157,7 @@ void bench_training(const Config& c) {
         for (int k : c.ks) {
           TrainConfig tc;
           tc.k = k;
-          tc.shift_to_goal = ds.shift_to_goal;
-          tc.smooth = ds.shift_to_goal;  // LAIR is raw integer pixels
+          tc.preprocess = ds.preprocess;
           tc.seds.objective = obj == "mse" ? Objective::Mse : Objective::Likelihood;
           tc.seds.solver = solver_from_string(sname);
           tc.seds.stability = (tc.seds.solver == Solver::NloptLbfgs || tc.seds.solver == Solver::NloptBobyqa)
@@ -191,7 +178,7 @@ void bench_training(const Config& c) {
                 evals = out.result.evaluations;
                 status = to_string(out.result.status);
                 margin = out.result.stability_margin;
-                if (out.result.status != TrainStatus::Failed) vr = evaluate_model(out.result.model, out.prepared).overall.vrmse;
+                if (out.result.status != TrainStatus::Failed) vr = evaluate(out.result.model, out.prepared).mean.vrmse;
               }
             } catch (const std::exception& e) {
               error = e.what();

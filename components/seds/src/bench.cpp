@@ -4,6 +4,9 @@
 #include "pbd/seds/ds.hpp"
 #include "pbd/seds/gmm.hpp"
 #include "pbd/seds/io.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/model_io.hpp"
+#include "pbd/seds/preprocess.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -36,236 +39,6 @@ std::string num(double v, int prec = 4) {
   return b;
 }
 
-// ---------------------------------------------------------------------------------------------------------
-// Preprocessing (original units): shift to the goal, smoothing, resampling, velocities.
-
-// Forward differences, last sample 0 (the convention of the shipped datasets and of LASA).
-Eigen::MatrixXd forward_velocity(const Demo& d) {
-  const Eigen::Index n = d.pos.cols();
-  Eigen::MatrixXd v = Eigen::MatrixXd::Zero(d.pos.rows(), n);
-  for (Eigen::Index j = 0; j + 1 < n; ++j) {
-    const double dt = d.t[static_cast<std::size_t>(j + 1)] - d.t[static_cast<std::size_t>(j)];
-    if (dt > 0) v.col(j) = (d.pos.col(j + 1) - d.pos.col(j)) / dt;
-  }
-  return v;
-}
-
-// Three passes of a centred 5-point moving average; the end points are kept.
-void smooth_positions(Demo& d) {
-  const Eigen::Index n = d.pos.cols();
-  if (n < 5) return;
-  for (int pass = 0; pass < 3; ++pass) {
-    Eigen::MatrixXd s = d.pos;
-    for (Eigen::Index j = 1; j + 1 < n; ++j) {
-      const Eigen::Index h = std::min<Eigen::Index>({2, j, n - 1 - j});
-      s.col(j) = d.pos.middleCols(j - h, 2 * h + 1).rowwise().mean();
-    }
-    d.pos = s;
-  }
-}
-
-Demo resample_demo(const Demo& d, int m) {
-  const Eigen::Index n = d.pos.cols();
-  Demo r;
-  r.source = d.source;
-  r.pos.resize(d.pos.rows(), m);
-  r.t.resize(static_cast<std::size_t>(m));
-  const double t0 = d.t.front(), t1 = d.t.back();
-  Eigen::Index j = 0;
-  for (int i = 0; i < m; ++i) {
-    const double t = t0 + (t1 - t0) * i / (m - 1);
-    while (j + 2 < n && d.t[static_cast<std::size_t>(j + 1)] < t) ++j;
-    const double ta = d.t[static_cast<std::size_t>(j)], tb = d.t[static_cast<std::size_t>(j + 1)];
-    const double w = tb > ta ? std::clamp((t - ta) / (tb - ta), 0.0, 1.0) : 0.0;
-    r.pos.col(i) = (1 - w) * d.pos.col(j) + w * d.pos.col(j + 1);
-    r.t[static_cast<std::size_t>(i)] = t;
-  }
-  return r;
-}
-
-void check_demos(const DemoSet& s) {
-  if (s.demos.empty()) throw Error("no demonstrations" + (s.name.empty() ? std::string() : " in '" + s.name + "'"));
-  const int d = s.dim();
-  for (std::size_t i = 0; i < s.demos.size(); ++i) {
-    const Demo& dm = s.demos[i];
-    const std::string who = "demo " + std::to_string(i) + (dm.source.empty() ? "" : " (" + dm.source + ")");
-    if (dm.pos.rows() != d) {
-      throw Error(who + ": dimension " + std::to_string(dm.pos.rows()) + ", demo 0 has " + std::to_string(d));
-    }
-    if (dm.pos.cols() < 3) throw Error(who + ": " + std::to_string(dm.pos.cols()) + " samples (need at least 3)");
-    if (static_cast<Eigen::Index>(dm.t.size()) != dm.pos.cols()) {
-      throw Error(who + ": " + std::to_string(dm.t.size()) + " time stamps for " + std::to_string(dm.pos.cols()) + " samples");
-    }
-    for (std::size_t j = 1; j < dm.t.size(); ++j) {
-      if (!(dm.t[j] > dm.t[j - 1])) {
-        throw Error(who + ": time stamps not strictly increasing at sample " + std::to_string(j) + " (t = " + num(dm.t[j]) +
-                    " after " + num(dm.t[j - 1]) + ")");
-      }
-    }
-    if (!dm.pos.allFinite()) throw Error(who + ": non-finite position");
-  }
-}
-
-Eigen::VectorXd mean_end(const DemoSet& s) {
-  Eigen::VectorXd e = Eigen::VectorXd::Zero(s.dim());
-  for (const auto& d : s.demos) e += d.pos.col(d.pos.cols() - 1);
-  return e / static_cast<double>(s.demos.size());
-}
-
-// Shift / smooth / resample and fill `vel` of every demo. The target is given (already decided).
-DemoSet prepare(const DemoSet& in, const TrainConfig& c, const Eigen::VectorXd& target) {
-  DemoSet out = in;
-  for (auto& d : out.demos) {
-    bool changed = false;
-    if (c.shift_to_goal) {
-      const Eigen::VectorXd off = target - d.pos.col(d.pos.cols() - 1);
-      d.pos.colwise() += off;
-    }
-    if (c.smooth) {
-      smooth_positions(d);
-      changed = true;
-    }
-    if (c.resample > 0 && c.resample != d.pos.cols()) {
-      d = resample_demo(d, c.resample);
-      changed = true;
-    }
-    if (changed || d.vel.cols() != d.pos.cols() || d.vel.rows() != d.pos.rows()) d.vel = forward_velocity(d);
-  }
-  return out;
-}
-
-TrainingSet to_training(const DemoSet& s, const Eigen::VectorXd& target, const std::string& record) {
-  TrainingSet ts;
-  const int d = s.dim();
-  Eigen::Index T = 0;
-  for (const auto& dm : s.demos) T += dm.pos.cols();
-  ts.x.resize(d, T);
-  ts.xd.resize(d, T);
-  double scale = 0;
-  Eigen::Index c = 0;
-  for (const auto& dm : s.demos) {
-    ts.x.middleCols(c, dm.pos.cols()) = dm.pos.colwise() - target;
-    ts.xd.middleCols(c, dm.pos.cols()) = dm.vel;
-    ts.lengths.push_back(static_cast<int>(dm.pos.cols()));
-    ts.t.push_back(dm.t);
-    c += dm.pos.cols();
-  }
-  for (Eigen::Index j = 0; j < T; ++j) scale = std::max(scale, ts.x.col(j).norm());
-  if (!(scale > 0)) scale = 1.0;
-  ts.x /= scale;
-  ts.xd /= scale;
-  ts.target = target;
-  ts.scale = scale;
-  ts.units = s.units;
-  ts.frame = s.frame;
-  ts.preprocessing = record + "; scale " + num(scale) + " " + s.units + " per normalised unit";
-  return ts;
-}
-
-// ---------------------------------------------------------------------------------------------------------
-// Metrics (docs/metrics.md definitions)
-
-double tri_area(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& c) {
-  const Eigen::VectorXd u = b - a, v = c - a;
-  const double q = u.squaredNorm() * v.squaredNorm() - std::pow(u.dot(v), 2);
-  return 0.5 * std::sqrt(std::max(q, 0.0));
-}
-
-double dtw_distance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  const Eigen::Index n = a.cols(), m = b.cols();
-  const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> prev(static_cast<std::size_t>(m + 1), inf), cur(static_cast<std::size_t>(m + 1), inf);
-  prev[0] = 0;
-  for (Eigen::Index i = 1; i <= n; ++i) {
-    cur[0] = inf;
-    for (Eigen::Index j = 1; j <= m; ++j) {
-      const double cost = (a.col(i - 1) - b.col(j - 1)).norm();
-      cur[static_cast<std::size_t>(j)] =
-          cost + std::min({prev[static_cast<std::size_t>(j)], cur[static_cast<std::size_t>(j - 1)], prev[static_cast<std::size_t>(j - 1)]});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[static_cast<std::size_t>(m)];
-}
-
-double frechet_distance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  const Eigen::Index n = a.cols(), m = b.cols();
-  std::vector<double> prev(static_cast<std::size_t>(m)), cur(static_cast<std::size_t>(m));
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < m; ++j) {
-      const double dd = (a.col(i) - b.col(j)).norm();
-      double best;
-      if (i == 0 && j == 0) best = dd;
-      else if (i == 0) best = std::max(cur[static_cast<std::size_t>(j - 1)], dd);
-      else if (j == 0) best = std::max(prev[0], dd);
-      else best = std::max(std::min({prev[static_cast<std::size_t>(j)], prev[static_cast<std::size_t>(j - 1)], cur[static_cast<std::size_t>(j - 1)]}), dd);
-      cur[static_cast<std::size_t>(j)] = best;
-    }
-    std::swap(prev, cur);
-  }
-  return prev[static_cast<std::size_t>(m - 1)];
-}
-
-struct PointSums {
-  double sq = 0;   // Σ ‖f − ẋ‖²
-  double dir = 0;  // Σ |1 − cos|
-  long n = 0, ndir = 0;
-};
-
-MotionMetrics demo_metrics(const DsEvaluator& ev, const Demo& dm, const Eigen::MatrixXd& vel, PointSums& sums,
-                           Eigen::MatrixXd& repro) {
-  MotionMetrics m;
-  m.demos = 1;
-  const Eigen::MatrixXd f = ev.velocities(dm.pos);
-  PointSums s;
-  for (Eigen::Index j = 0; j < dm.pos.cols(); ++j) {
-    s.sq += (f.col(j) - vel.col(j)).squaredNorm();
-    ++s.n;
-    const double nf = f.col(j).norm(), nv = vel.col(j).norm();
-    if (nf > 0 && nv > 0) {
-      s.dir += std::abs(1.0 - f.col(j).dot(vel.col(j)) / (nf * nv));
-      ++s.ndir;
-    }
-  }
-  m.vrmse = std::sqrt(s.sq / static_cast<double>(std::max<long>(s.n, 1)));
-  m.direction_error = s.ndir ? s.dir / static_cast<double>(s.ndir) : 0.0;
-  sums.sq += s.sq;
-  sums.dir += s.dir;
-  sums.n += s.n;
-  sums.ndir += s.ndir;
-  const Trajectory tr = reproduce_on_grid(ev, dm.pos.col(0), dm.t, Integrator::Euler);
-  repro = tr.x;
-  double area = 0;
-  for (Eigen::Index j = 0; j + 1 < dm.pos.cols(); ++j) {
-    area += tri_area(dm.pos.col(j), dm.pos.col(j + 1), repro.col(j + 1)) + tri_area(dm.pos.col(j), repro.col(j + 1), repro.col(j));
-  }
-  m.swept_area = area;
-  m.dtw = dtw_distance(repro, dm.pos);
-  m.frechet = frechet_distance(repro, dm.pos);
-  m.final_error = (repro.col(repro.cols() - 1) - ev.target()).norm();
-  return m;
-}
-
-MotionMetrics mean_of(const std::vector<MotionMetrics>& v, const PointSums& sums) {
-  MotionMetrics m;
-  m.demos = static_cast<int>(v.size());
-  if (v.empty()) return m;
-  for (const auto& x : v) {
-    m.swept_area += x.swept_area;
-    m.dtw += x.dtw;
-    m.frechet += x.frechet;
-    m.final_error += x.final_error;
-  }
-  const double n = static_cast<double>(v.size());
-  m.swept_area /= n;
-  m.dtw /= n;
-  m.frechet /= n;
-  m.final_error /= n;
-  m.vrmse = std::sqrt(sums.sq / static_cast<double>(std::max<long>(sums.n, 1)));
-  m.direction_error = sums.ndir ? sums.dir / static_cast<double>(sums.ndir) : 0.0;
-  return m;
-}
-
 }  // namespace
 
 
@@ -296,27 +69,16 @@ DemoSet load_demos(const std::vector<std::string>& paths) {
 
 TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const ProgressCallback& progress) {
   const auto t0 = Clock::now();
-  check_demos(demos);
-  const int d = demos.dim();
   if (c.k < 0) throw Error("train: k = " + std::to_string(c.k) + " (need >= 1, or 0 for BIC)");
   if (c.k == 0 && (c.k_min < 1 || c.k_max < c.k_min)) {
     throw Error("train: BIC range " + std::to_string(c.k_min) + ".." + std::to_string(c.k_max) + " is empty");
   }
-  if (c.resample != 0 && c.resample < 3) throw Error("train: resample = " + std::to_string(c.resample) + " (need 0 or >= 3)");
-  if (c.target.size() != 0 && c.target.size() != d) {
-    throw Error("train: target has " + std::to_string(c.target.size()) + " values, the demos have dimension " + std::to_string(d));
-  }
-  const Eigen::VectorXd target = c.target.size() == d ? c.target : mean_end(demos);
   TrainOutcome out;
-  out.prepared = prepare(demos, c, target);
-  std::string record = std::to_string(demos.demos.size()) + " demos; target " +
-                       (c.target.size() == d ? std::string("given") : std::string("mean end point"));
-  if (c.shift_to_goal) record += "; demos shifted to end at the target";
-  if (c.smooth) record += "; 3×5-point moving average";
-  if (c.resample > 0) record += "; resampled to " + std::to_string(c.resample) + " points";
-  record += "; velocities " + std::string(c.smooth || c.resample > 0 ? "by forward differences" : "from the data or forward differences");
-  out.training = to_training(out.prepared, target, record);
+  out.training = preprocess(demos, c.preprocess);  // validates the demos and the options
+  out.prepared = prepare_demos(demos, c.preprocess);
+  out.prepared.name = demos.name;
   const TrainingSet& ts = out.training;
+  const int d = ts.dim();
 
   Eigen::MatrixXd joint(2 * d, ts.size());
   joint.topRows(d) = ts.x;
@@ -338,74 +100,95 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   SedsOptions so = c.seds;
   so.seed = c.seed;
   out.result = train_seds(ts, gm.gmm, so, progress);
-  DsModel& m = out.result.model;
-  m.name = demos.name;
-  // A Gaussian whose prior underflowed to 0 contributes nothing to f: drop it so the model validates.
-  if (m.k() > 0) {
-    std::vector<int> keep;
-    for (int k = 0; k < m.k(); ++k)
-      if (std::isfinite(m.priors(k)) && m.priors(k) > 1e-300) keep.push_back(k);
-    if (!keep.empty() && static_cast<int>(keep.size()) < m.k()) {
-      DsModel r = m;
-      r.priors.resize(static_cast<Eigen::Index>(keep.size()));
-      r.mu.resize(m.d, static_cast<Eigen::Index>(keep.size()));
-      r.sigma.clear();
-      r.A.clear();
-      for (std::size_t i = 0; i < keep.size(); ++i) {
-        r.priors(static_cast<Eigen::Index>(i)) = m.priors(keep[i]);
-        r.mu.col(static_cast<Eigen::Index>(i)) = m.mu.col(keep[i]);
-        r.sigma.push_back(m.sigma[static_cast<std::size_t>(keep[i])]);
-        r.A.push_back(m.A[static_cast<std::size_t>(keep[i])]);
-      }
-      r.priors /= r.priors.sum();
-      out.result.message += " (" + std::to_string(m.k() - static_cast<int>(keep.size())) +
-                            " Gaussian(s) with prior 0 dropped from the model)";
-      m = r;
+  out.result.model.name = demos.name;
+  if (out.result.status != TrainStatus::Failed) {
+    // train_seds promises a valid, stable model whenever status != Failed; hold it to that instead of
+    // repairing the model here (a repaired model would disagree with result.joint and the solver's figures).
+    try {
+      validate(out.result.model);
+    } catch (const Error& e) {
+      out.result.message = std::string("train_seds returned an invalid model (") + e.what() + "); " + out.result.message;
+      out.result.status = TrainStatus::Failed;
     }
   }
   out.seconds = since(t0);
   return out;
 }
 
-Evaluation evaluate_model(const DsModel& model, const DemoSet& demos) {
-  const DsEvaluator ev(model);
-  Evaluation e;
-  PointSums sums;
-  for (std::size_t i = 0; i < demos.demos.size(); ++i) {
-    const Demo& dm = demos.demos[i];
-    if (dm.pos.rows() != model.d) {
-      throw Error("evaluate: demo " + std::to_string(i) + " (" + dm.source + ") has dimension " + std::to_string(dm.pos.rows()) +
-                  ", the model '" + model.name + "' " + std::to_string(model.d));
-    }
-    if (dm.pos.cols() < 2 || static_cast<Eigen::Index>(dm.t.size()) != dm.pos.cols()) {
-      throw Error("evaluate: demo " + std::to_string(i) + " (" + dm.source + ") has " + std::to_string(dm.pos.cols()) +
-                  " samples and " + std::to_string(dm.t.size()) + " time stamps");
-    }
-    const Eigen::MatrixXd vel = dm.vel.cols() == dm.pos.cols() && dm.vel.rows() == dm.pos.rows() ? dm.vel : forward_velocity(dm);
-    Eigen::MatrixXd repro;
-    e.per_demo.push_back(demo_metrics(ev, dm, vel, sums, repro));
-    e.reproductions.push_back(repro);
-  }
-  e.overall = mean_of(e.per_demo, sums);
-  return e;
+DemoSet prepare_like_training(const DemoSet& demos, const TrainConfig& c, const Eigen::VectorXd& target) {
+  PreprocessOptions p = c.preprocess;
+  p.target = target;
+  DemoSet s = prepare_demos(demos, p);
+  s.name = demos.name;
+  return s;
 }
 
-std::string evaluation_markdown(const Evaluation& e, const DemoSet& demos, const std::string& units) {
+std::map<std::string, double> metrics_map(const MetricsReport& r) {
+  const DemoMetrics& m = r.mean;
+  return {{"vrmse", m.vrmse},
+          {"vrmse_per_dim", m.vrmse_per_dim},
+          {"direction_error", m.direction_error},
+          {"swept_area", m.swept_area},
+          {"dtw", m.dtw},
+          {"dtw_per_length", m.dtw_per_length},
+          {"frechet", m.frechet},
+          {"final_error", m.final_error},
+          {"time_to_converge", m.time_to_converge},
+          {"converged", m.converged ? 1.0 : 0.0},
+          {"stability_margin", r.stability_margin},
+          {"demos", static_cast<double>(r.per_demo.size())}};
+}
+
+ModelFile model_file(const TrainOutcome& out, const TrainConfig& c, const MetricsReport* metrics,
+                     const std::map<std::string, std::string>& options) {
+  ModelFile f;
+  f.model = out.result.model;
+  TrainingInfo& t = f.training;
+  t.k = out.k;
+  t.seed = c.seed;
+  t.objective = to_string(c.seds.objective);
+  t.stability = to_string(c.seds.stability);
+  t.solver = out.result.solver.empty() ? f.model.solver : out.result.solver;
+  t.preprocessing = out.training.preprocessing;
+  const SedsOptions& s = c.seds;
+  t.options = {{"k_selection", c.k > 0 ? "given" : "bic " + std::to_string(c.k_min) + ".." + std::to_string(c.k_max)},
+               {"em_restarts", std::to_string(c.em_restarts)},
+               {"max_iterations", std::to_string(s.max_iterations)},
+               {"restarts", std::to_string(s.restarts)},
+               {"tolerance", num(s.tolerance, 6)},
+               {"margin", num(s.margin, 6)},
+               {"time_limit_s", num(s.time_limit_s, 6)},
+               {"status", to_string(out.result.status)},
+               {"iterations", std::to_string(out.result.iterations)},
+               {"evaluations", std::to_string(out.result.evaluations)},
+               {"training_seconds", num(out.seconds, 6)},
+               {"final_cost", num(out.result.final_cost, 10)},
+               {"preprocess_options", describe(c.preprocess)}};
+  for (const auto& [k, v] : options) t.options[k] = v;
+  if (metrics) f.metrics = metrics_map(*metrics);
+  return f;
+}
+
+std::string metrics_markdown(const MetricsReport& r, const DemoSet& demos, const std::string& units) {
   std::ostringstream o;
   const std::string u = units.empty() ? "unit" : units;
-  o << "| demo | source | points | Vrmse [" << u << "/s] | direction error | swept area [" << u << "²] | DTW [" << u
-    << "] | Fréchet [" << u << "] | final-point error [" << u << "] |\n|---|---|---|---|---|---|---|---|---|\n";
-  for (std::size_t i = 0; i < e.per_demo.size(); ++i) {
-    const auto& m = e.per_demo[i];
-    o << "| " << i << " | " << (i < demos.demos.size() ? demos.demos[i].source : "") << " | "
-      << (i < demos.demos.size() ? demos.demos[i].pos.cols() : 0) << " | " << num(m.vrmse) << " | " << num(m.direction_error)
-      << " | " << num(m.swept_area) << " | " << num(m.dtw) << " | " << num(m.frechet) << " | " << num(m.final_error) << " |\n";
+  o << "| demo | source | points | Vrmse [" << u << "/s] | ė | SEA [" << u << "²] | DTW [" << u << "] | DTW/length | Fréchet [" << u
+    << "] | final-point error [" << u << "] | converged in [s] |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto conv = [](const DemoMetrics& m) { return m.converged ? num(m.time_to_converge) : std::string("no"); };
+  for (std::size_t i = 0; i < r.per_demo.size(); ++i) {
+    const DemoMetrics& m = r.per_demo[i];
+    o << "| " << i << " | " << (i < demos.demos.size() ? demos.demos[i].source : "") << " | " << m.points << " | " << num(m.vrmse)
+      << " | " << num(m.direction_error, 3) << " | " << num(m.swept_area) << " | " << num(m.dtw) << " | " << num(m.dtw_per_length, 3)
+      << " | " << num(m.frechet) << " | " << num(m.final_error) << " | " << conv(m) << " |\n";
   }
-  const auto& m = e.overall;
-  o << "| **overall** | " << m.demos << " demos | | " << num(m.vrmse) << " | " << num(m.direction_error) << " | "
-    << num(m.swept_area) << " | " << num(m.dtw) << " | " << num(m.frechet) << " | " << num(m.final_error) << " |\n";
-  o << "\nVrmse and direction error over all points; swept area (Euler reproduction on the demo's time grid), DTW "
-       "(unnormalised), Fréchet and final-point error: mean per demo.\n";
+  const DemoMetrics& m = r.mean;
+  o << "| **overall** | " << r.per_demo.size() << " demos | " << m.points << " | " << num(m.vrmse) << " | " << num(m.direction_error, 3)
+    << " | " << num(m.swept_area) << " | " << num(m.dtw) << " | " << num(m.dtw_per_length, 3) << " | " << num(m.frechet) << " | "
+    << num(m.final_error) << " | " << conv(m) << " |\n";
+  o << "\nmetrics.hpp definitions (/work/shared/docs/metrics.md): Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) and ė = mean |1 − cos∠(f, ξ̇)| "
+       "pooled over all points (ė skips points at rest); SEA (Euler reproduction from the demo's first point on its own time "
+       "grid), DTW (unnormalised), Fréchet and final-point error ‖x̂(T) − target‖: mean per demo. Stability margin "
+    << num(r.stability_margin, 3) << ".\n";
   return o.str();
 }
 
@@ -446,10 +229,47 @@ std::string describe(const BenchProtocol& p) {
          " evaluate it (motions with fewer demos are skipped)";
 }
 
+std::string describe(const PreprocessOptions& p) {
+  std::ostringstream o;
+  switch (p.velocity) {
+    case VelocityMethod::ForwardDifference: o << "velocities by forward differences"; break;
+    case VelocityMethod::SavitzkyGolay:
+      o << "velocities by Savitzky–Golay (window " << p.sg_window << ", order " << p.sg_order
+        << (p.sg_smooth_positions ? ", positions smoothed" : "") << ")";
+      break;
+    case VelocityMethod::Recorded: o << "recorded velocities"; break;
+  }
+  if (p.trim_speed > 0) o << ", still ends trimmed below " << num(p.trim_speed, 3) << "× peak speed";
+  if (p.resample != ResampleMode::None)
+    o << ", resampled to " << p.resample_points << " points uniformly in " << (p.resample == ResampleMode::Time ? "time" : "arc length");
+  if (p.target.size() > 0) {
+    o << ", target (";
+    for (Eigen::Index i = 0; i < p.target.size(); ++i) o << (i ? ", " : "") << num(p.target(i), 6);
+    o << ")";
+  } else {
+    o << ", target = mean end point";
+  }
+  if (p.end_tolerance > 0) o << " (ends within " << num(p.end_tolerance, 3) << "× extent)";
+  if (p.shift_to_target) o << ", demos shifted to end at the target";
+  switch (p.scale_mode) {
+    case ScaleMode::None: o << ", no scaling"; break;
+    case ScaleMode::Rms: o << ", scale = RMS distance to the target"; break;
+    case ScaleMode::MaxDistance: o << ", scale = max distance to the target"; break;
+    case ScaleMode::Fixed: o << ", scale " << num(p.fixed_scale, 6); break;
+  }
+  if (p.subsample > 1) o << ", every " << p.subsample << "th sample trained on";
+  return o.str();
+}
+
 BenchOptions with_dataset_defaults(BenchOptions o) {
   if (o.dataset == BenchDataset::Lair) {
-    o.train.shift_to_goal = true;
-    o.train.smooth = true;
+    PreprocessOptions& p = o.train.preprocess;
+    p.shift_to_target = true;
+    p.end_tolerance = 0.0;
+    p.velocity = VelocityMethod::SavitzkyGolay;
+    p.sg_window = 15;
+    p.sg_order = 3;
+    p.sg_smooth_positions = true;
   }
   return o;
 }
@@ -474,24 +294,8 @@ std::vector<std::string> bench_motions(const BenchOptions& o) {
 
 namespace {
 
-void fill_metrics_row(BenchRow& r, const TrainOutcome& out, const DemoSet& test_raw, const TrainConfig& tc) {
-  const DsModel& m = out.result.model;
-  r.train = evaluate_model(m, out.prepared).overall;
-  if (test_raw.demos.empty()) {
-    r.test = r.train;
-  } else {
-    const DemoSet test = prepare(test_raw, tc, m.target);
-    r.test = evaluate_model(m, test).overall;
-  }
-}
-
 std::string protocol_name(const BenchProtocol& p) {
   return p.train == 0 ? "all" : "split:" + std::to_string(p.train) + "/" + std::to_string(p.test);
-}
-
-const char* objective_name(Objective o) { return o == Objective::Mse ? "mse" : "likelihood"; }
-const char* stability_name(StabilityMode s) {
-  return s == StabilityMode::Parametrised ? "parametrised" : s == StabilityMode::Lyapunov ? "lyapunov" : "constraint";
 }
 
 }  // namespace
@@ -499,7 +303,8 @@ const char* stability_name(StabilityMode s) {
 BenchReport run_bench(const BenchOptions& options, const std::function<void(int, int, const BenchRow&)>& on_motion,
                       const ProgressCallback& progress) {
   BenchReport rep;
-  rep.options = with_dataset_defaults(options);
+  rep.options = options.dataset_defaults ? with_dataset_defaults(options) : options;
+  rep.options.dataset_defaults = false;
   const BenchOptions& o = rep.options;
   const std::vector<std::string> motions = bench_motions(o);
   const std::string ext = o.dataset == BenchDataset::Lasa ? ".mat" : ".csv";
@@ -514,6 +319,7 @@ BenchReport run_bench(const BenchOptions& options, const std::function<void(int,
       r.units = all.units;
       DemoSet train = all, test;
       test.units = all.units;
+      test.frame = all.frame;
       test.name = all.name;
       const int n = static_cast<int>(all.demos.size());
       if (o.protocol.train > 0) {
@@ -533,9 +339,13 @@ BenchReport run_bench(const BenchOptions& options, const std::function<void(int,
       r.seconds = out.seconds;
       r.evaluations = out.result.evaluations;
       r.stability_margin = out.result.stability_margin;
+      r.solver = out.result.solver;
       r.status = to_string(out.result.status);
+      if (out.result.status == TrainStatus::Failed) r.status += ": " + out.result.message;
       if (out.result.status != TrainStatus::Failed && out.result.model.k() > 0) {
-        fill_metrics_row(r, out, test, o.train);
+        const DsModel& m = out.result.model;
+        r.train = evaluate(m, out.prepared).mean;
+        r.test = test.demos.empty() ? r.train : evaluate(m, prepare_like_training(test, o.train, m.target)).mean;
         r.ok = true;
       }
     } catch (const std::exception& e) {
@@ -551,34 +361,41 @@ namespace {
 
 struct Overall {
   int n = 0;
-  MotionMetrics train, test;
+  DemoMetrics train, test;
   double seconds = 0, evaluations = 0, margin = -std::numeric_limits<double>::infinity();
+  int converged = 0;
 };
 
+// Mean over trained motions of each per-motion figure (so each motion weighs the same).
 Overall overall_of(const BenchReport& rep) {
   Overall a;
   for (const auto& r : rep.rows) {
     if (!r.ok) continue;
     ++a.n;
-    for (auto [dst, src] : {std::pair<MotionMetrics*, const MotionMetrics*>{&a.train, &r.train}, {&a.test, &r.test}}) {
-      dst->demos += src->demos;
+    for (auto [dst, src] : {std::pair<DemoMetrics*, const DemoMetrics*>{&a.train, &r.train}, {&a.test, &r.test}}) {
+      dst->points += src->points;
       dst->vrmse += src->vrmse;
+      dst->vrmse_per_dim += src->vrmse_per_dim;
       dst->direction_error += src->direction_error;
       dst->swept_area += src->swept_area;
       dst->dtw += src->dtw;
+      dst->dtw_per_length += src->dtw_per_length;
       dst->frechet += src->frechet;
       dst->final_error += src->final_error;
     }
+    a.converged += r.test.converged ? 1 : 0;
     a.seconds += r.seconds;
     a.evaluations += r.evaluations;
     a.margin = std::max(a.margin, r.stability_margin);
   }
   if (a.n > 0) {
-    for (MotionMetrics* m : {&a.train, &a.test}) {
+    for (DemoMetrics* m : {&a.train, &a.test}) {
       m->vrmse /= a.n;
+      m->vrmse_per_dim /= a.n;
       m->direction_error /= a.n;
       m->swept_area /= a.n;
       m->dtw /= a.n;
+      m->dtw_per_length /= a.n;
       m->frechet /= a.n;
       m->final_error /= a.n;
     }
@@ -591,14 +408,17 @@ Overall overall_of(const BenchReport& rep) {
 std::string header_text(const BenchReport& rep) {
   const auto& o = rep.options;
   const auto& t = o.train;
+  std::string solvers;
+  for (const auto& r : rep.rows)
+    if (!r.solver.empty() && solvers.find(r.solver) == std::string::npos) solvers += (solvers.empty() ? "" : ", ") + r.solver;
   std::ostringstream h;
   h << "Dataset: " << to_string(o.dataset) << " (folder " << o.data_dir << "). Protocol: " << protocol_name(o.protocol) << " — "
-    << describe(o.protocol) << ". Training: objective " << objective_name(t.seds.objective) << ", stability "
-    << stability_name(t.seds.stability) << ", solver " << to_string(t.seds.solver) << ", K "
+    << describe(o.protocol) << ". Training: objective " << to_string(t.seds.objective) << ", stability "
+    << to_string(t.seds.stability) << ", solver " << to_string(t.seds.solver)
+    << (solvers.empty() || solvers == to_string(t.seds.solver) ? "" : " (ran: " + solvers + ")") << ", K "
     << (t.k > 0 ? std::to_string(t.k) : "by BIC in " + std::to_string(t.k_min) + ".." + std::to_string(t.k_max))
-    << ", max " << t.seds.max_iterations << " iterations, seed " << t.seed
-    << (t.shift_to_goal ? ", demos shifted to the goal" : "") << (t.smooth ? ", smoothed" : "")
-    << (t.resample > 0 ? ", resampled to " + std::to_string(t.resample) + " points" : "") << ".";
+    << ", max " << t.seds.max_iterations << " iterations, seed " << t.seed << ". Preprocessing: " << describe(t.preprocess)
+    << "; test demos get the same preprocessing with the model's target.";
   return h.str();
 }
 
@@ -609,41 +429,46 @@ std::string bench_markdown(const BenchReport& rep) {
   const bool split = rep.options.protocol.train > 0;
   o << "# SEDS benchmark: " << to_string(rep.options.dataset) << ", protocol " << protocol_name(rep.options.protocol) << "\n\n"
     << header_text(rep) << "\n\n"
-    << "Metrics (docs/metrics.md): Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) over all points [unit/s]; ė = mean |1 − cos∠(f, ξ̇)|; "
-       "SEA = swept error area per demo (Euler reproduction from the demo's first point on its own time grid) [unit²]; "
-       "DTW (unnormalised, Euclidean) and discrete Fréchet per demo [unit]; final = ‖x̂(T) − target‖ per demo [unit]; "
-       "margin = max_k λ_max(A_k + A_kᵀ) (< 0: stable). Per-demo figures are means over the motion's "
-    << (split ? "test" : "") << " demos.\n\n";
+    << "Metrics (metrics.hpp, /work/shared/docs/metrics.md), in the data's unit: Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) over all points "
+       "[unit/s]; ė = mean |1 − cos∠(f, ξ̇)| over all points not at rest; SEA = swept error area per demo (Euler reproduction "
+       "from the demo's first point on its own time grid) [unit²]; DTW (unnormalised, Euclidean) [unit] and DTW/length "
+       "(divided by the demo's path length); discrete Fréchet [unit]; final = ‖x̂(T) − target‖ [unit]; conv = "
+       "reproductions that converge (RK4, 10× the demo's duration, tolerance 1e-3 × start distance); margin = "
+       "max_k λ_max(A_k + A_kᵀ) (< 0: stable). Reference velocities: those of the preprocessing. SEA, DTW, Fréchet, final: "
+       "mean per "
+    << (split ? "test " : "") << "demo.\n\n";
   o << "| motion | unit | K | train/test demos | Vrmse" << (split ? " train | Vrmse test" : "") << " | ė" << (split ? " train | ė test" : "")
-    << " | SEA | DTW | Fréchet | final | time [s] | evaluations | margin | status |\n|---|---|---|---|---|"
-    << (split ? "---|---|" : "") << "---|---|---|---|---|---|---|---|\n";
+    << " | SEA | DTW | DTW/length | Fréchet | final | conv | time [s] | evaluations | margin | status |\n|---|---|---|---|---|"
+    << (split ? "---|---|" : "") << "---|---|---|---|---|---|---|---|---|---|---|\n";
   const auto line = [&](const std::string& name, const std::string& unit, const std::string& k, const std::string& demos,
-                        const MotionMetrics& tr, const MotionMetrics& te, double secs, double evals, double margin,
-                        const std::string& status) {
+                        const DemoMetrics& tr, const DemoMetrics& te, const std::string& conv, double secs, double evals,
+                        double margin, const std::string& status) {
     o << "| " << name << " | " << unit << " | " << k << " | " << demos << " | " << num(tr.vrmse) << " | ";
     if (split) o << num(te.vrmse) << " | ";
     o << num(tr.direction_error, 3) << " | ";
     if (split) o << num(te.direction_error, 3) << " | ";
-    o << num(te.swept_area) << " | " << num(te.dtw) << " | " << num(te.frechet) << " | " << num(te.final_error) << " | "
-      << num(secs, 3) << " | " << num(evals, 5) << " | " << num(margin, 3) << " | " << status << " |\n";
+    o << num(te.swept_area) << " | " << num(te.dtw) << " | " << num(te.dtw_per_length, 3) << " | " << num(te.frechet) << " | "
+      << num(te.final_error) << " | " << conv << " | " << num(secs, 3) << " | " << num(evals, 5) << " | " << num(margin, 3) << " | "
+      << status << " |\n";
   };
   for (const auto& r : rep.rows) {
     if (!r.ok) {
       o << "| " << r.motion << " | " << r.units << " | " << (r.k ? std::to_string(r.k) : "—") << " | " << r.n_train << "/"
-        << r.n_test << " |" << (split ? " — | — |" : "") << " — | — | — | — | — | — | " << (r.seconds > 0 ? num(r.seconds, 3) : "—")
+        << r.n_test << " |" << (split ? " — | — |" : "") << " — | — | — | — | — | — | — | — | " << (r.seconds > 0 ? num(r.seconds, 3) : "—")
         << " | — | — | " << r.status << " |\n";
       continue;
     }
     line(r.motion, r.units, std::to_string(r.k), std::to_string(r.n_train) + "/" + std::to_string(r.n_test), r.train, r.test,
-         r.seconds, r.evaluations, r.stability_margin, r.status);
+         r.test.converged ? "yes" : "no", r.seconds, r.evaluations, r.stability_margin, r.status);
   }
   const Overall a = overall_of(rep);
   if (a.n > 0) {
-    line("**overall (mean of " + std::to_string(a.n) + ")**", "", "", "", a.train, a.test, a.seconds, a.evaluations, a.margin,
+    line("**overall (mean of " + std::to_string(a.n) + ")**", "", "", "", a.train, a.test,
+         std::to_string(a.converged) + "/" + std::to_string(a.n), a.seconds, a.evaluations, a.margin,
          std::to_string(a.n) + "/" + std::to_string(rep.rows.size()) + " trained");
   }
-  o << "\nUnits differ between motions only if the folder mixes them; the overall row averages the per-motion figures. "
-       "Margin in the overall row is the worst (largest) over motions.\n";
+  o << "\nThe overall row averages the per-motion figures (each motion weighs the same; units differ between motions only if "
+       "the folder mixes them); its margin is the worst (largest) over motions.\n";
   return o.str();
 }
 
@@ -652,28 +477,34 @@ std::string bench_csv(const BenchReport& rep) {
   std::string head = header_text(rep);
   std::replace(head.begin(), head.end(), '\n', ' ');
   o << "# " << head << "\n";
-  o << "motion,unit,k,n_train,n_test,vrmse_train,vrmse_test,direction_error_train,direction_error_test,swept_area,dtw,frechet,"
-       "final_error,seconds,evaluations,stability_margin,status\n";
+  o << "motion,unit,k,n_train,n_test,vrmse_train,vrmse_test,vrmse_per_dim_train,vrmse_per_dim_test,direction_error_train,"
+       "direction_error_test,swept_area,dtw,dtw_per_length,frechet,final_error,converged,seconds,evaluations,stability_margin,"
+       "solver,status\n";
   const auto q = [](std::string s) {
     std::replace(s.begin(), s.end(), '"', '\'');
     return "\"" + s + "\"";
   };
-  const auto row = [&](const std::string& name, const std::string& unit, int k, int ntr, int nte, const MotionMetrics& tr,
-                       const MotionMetrics& te, double secs, double evals, double margin, const std::string& status, bool ok) {
+  const auto row = [&](const std::string& name, const std::string& unit, int k, int ntr, int nte, const DemoMetrics& tr,
+                       const DemoMetrics& te, const std::string& conv, double secs, double evals, double margin,
+                       const std::string& solver, const std::string& status, bool ok) {
     o << name << "," << unit << "," << k << "," << ntr << "," << nte << ",";
     if (ok) {
-      o << num(tr.vrmse, 8) << "," << num(te.vrmse, 8) << "," << num(tr.direction_error, 8) << "," << num(te.direction_error, 8)
-        << "," << num(te.swept_area, 8) << "," << num(te.dtw, 8) << "," << num(te.frechet, 8) << "," << num(te.final_error, 8)
-        << "," << num(secs, 6) << "," << num(evals, 8) << "," << num(margin, 6);
+      o << num(tr.vrmse, 8) << "," << num(te.vrmse, 8) << "," << num(tr.vrmse_per_dim, 8) << "," << num(te.vrmse_per_dim, 8) << ","
+        << num(tr.direction_error, 8) << "," << num(te.direction_error, 8) << "," << num(te.swept_area, 8) << "," << num(te.dtw, 8)
+        << "," << num(te.dtw_per_length, 8) << "," << num(te.frechet, 8) << "," << num(te.final_error, 8) << "," << conv << ","
+        << num(secs, 6) << "," << num(evals, 8) << "," << num(margin, 6);
     } else {
-      o << ",,,,,,,,," << (secs > 0 ? num(secs, 6) : "") << ",,";
+      o << ",,,,,,,,,,,," << (secs > 0 ? num(secs, 6) : "") << ",,";
     }
-    o << "," << q(status) << "\n";
+    o << "," << solver << "," << q(status) << "\n";
   };
   for (const auto& r : rep.rows)
-    row(r.motion, r.units, r.k, r.n_train, r.n_test, r.train, r.test, r.seconds, r.evaluations, r.stability_margin, r.status, r.ok);
+    row(r.motion, r.units, r.k, r.n_train, r.n_test, r.train, r.test, r.test.converged ? "1" : "0", r.seconds, r.evaluations,
+        r.stability_margin, r.solver, r.status, r.ok);
   const Overall a = overall_of(rep);
-  if (a.n > 0) row("overall", "", 0, 0, 0, a.train, a.test, a.seconds, a.evaluations, a.margin, std::to_string(a.n) + " trained", true);
+  if (a.n > 0)
+    row("overall", "", 0, 0, 0, a.train, a.test, std::to_string(a.converged), a.seconds, a.evaluations, a.margin, "",
+        std::to_string(a.n) + " trained", true);
   return o.str();
 }
 

@@ -12,19 +12,22 @@ namespace {
 
 int run_bench(const Args& args);
 
-const Command reg{"bench", "benchmark SEDS over a folder of motions (LASA .mat, CSV, LAIR, HelloWorld)",
-                  "  pbd bench lasa|csv|lair|helloworld --data DIR [--shapes a,b,..] [--protocol all|split:TRAIN/TEST]\n"
-                  "            [--solver ..] [--objective likelihood|mse] [--stability ..] [--k N|auto] [--k-max N]\n"
-                  "            [--seed N] [--max-iter N] [--restarts N] [--resample N] [--time-limit S] [--out PREFIX] [--quiet]\n"
-                  "  lasa: the LASA Handwriting .mat files of your own copy (never shipped); csv: one motion per CSV file;\n"
-                  "  lair: CSV with LAIR defaults (demos shifted to the goal, smoothed, unit px); helloworld: CSV, unit cm.\n"
-                  "  Tables: stdout and PREFIX.md, PREFIX.csv (default PREFIX: bench_<dataset>).",
+const std::string usage_text = std::string(
+    "  pbd bench lasa|csv|lair|helloworld --data DIR [--shapes a,b,..] [--protocol all|split:TRAIN/TEST]\n"
+    "            [--out PREFIX] [--quiet] [options below]\n"
+    "  lasa: the LASA Handwriting .mat files of your own copy (never shipped); csv: one motion per CSV file;\n"
+    "  lair: CSV, unit px, defaults --shift-to-target --no-end-check --velocity sg --sg-window 15 --sg-order 3\n"
+    "  --sg-smooth (options given override them); helloworld: CSV, unit cm.\n"
+    "  Tables: stdout and PREFIX.md, PREFIX.csv (default PREFIX: bench_<dataset>).\n") +
+    training_usage();
+
+const Command reg{"bench", "benchmark SEDS over a folder of motions (LASA .mat, CSV, LAIR, HelloWorld)", usage_text.c_str(),
                   &run_bench};
 
 int bench(const Args& args) {
   auto names = training_option_names();
   names.insert({"--data", "--shapes", "--protocol", "--out"});
-  const ParsedArgs a(args, names, {"--quiet"});
+  const ParsedArgs a(args, names, training_flag_names());
   if (a.positional.size() != 1) throw UsageError(a.positional.empty() ? "missing DATASET" : "one DATASET expected");
   seds::BenchOptions o;
   try {
@@ -36,6 +39,8 @@ int bench(const Args& args) {
   if (!a.has("--data")) throw UsageError("missing --data DIR");
   o.data_dir = a.get("--data");
   o.shapes = ParsedArgs::to_words(a.get("--shapes"));
+  o = seds::with_dataset_defaults(o);  // the dataset's preprocessing defaults, then the options given
+  o.dataset_defaults = false;
   const std::string note = training_config(a, o.train);
   if (!note.empty()) std::cerr << "note: " << note << "\n";
   const std::string prefix = a.get("--out", std::string("bench_") + seds::to_string(o.dataset));

@@ -3,6 +3,8 @@
 #include "common.hpp"
 
 #include "pbd/seds/bench.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/model_io.hpp"
 
 #include <iostream>
 
@@ -13,21 +15,23 @@ int run_eval(const Args& args);
 
 const Command reg{"eval", "metrics of a model on demonstrations (per demo and overall)",
                   "  pbd eval MODEL.yaml DEMOS... [--units U]\n"
-                  "  DEMOS: CSV files, LASA .mat files or folders. Reproductions start at each demo's first point and\n"
-                  "  follow its own time grid (explicit Euler).",
+                  "  DEMOS: CSV files, LASA .mat files or folders, compared as they are (recorded velocities, else forward\n"
+                  "  differences). Reproductions start at each demo's first point and follow its own time grid (explicit Euler).",
                   &run_eval};
 
 int eval(const Args& args) {
   const ParsedArgs a(args, {"--units"});
   if (a.positional.size() < 2) throw UsageError("need MODEL and at least one demonstration file or folder");
-  const seds::DsModel model = load_model_file(a.positional[0]);
+  const seds::ModelFile file = seds::load_model(a.positional[0]);
+  const seds::DsModel& model = file.model;
   seds::DemoSet demos = seds::load_demos({a.positional.begin() + 1, a.positional.end()});
   if (a.has("--units")) demos.units = a.get("--units");
-  const seds::Evaluation e = seds::evaluate_model(model, demos);
+  const seds::MetricsReport e = seds::evaluate(model, demos);
   std::cout << "model '" << model.name << "' (d = " << model.d << ", K = " << model.k() << ", " << model.solver
             << ", stability margin " << model.stability_margin << ") on " << demos.demos.size() << " demos of '" << demos.name
-            << "':\n\n"
-            << seds::evaluation_markdown(e, demos, model.units);
+            << "':\n";
+  if (!file.training.preprocessing.empty()) std::cout << "trained with preprocessing: " << file.training.preprocessing << "\n";
+  std::cout << "\n" << seds::metrics_markdown(e, demos, model.units);
   return 0;
 }
 

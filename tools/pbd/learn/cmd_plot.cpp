@@ -3,6 +3,8 @@
 #include "common.hpp"
 
 #include "pbd/seds/bench.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/model_io.hpp"
 #include "pbd/seds/plot.hpp"
 
 #include <iostream>
@@ -44,12 +46,12 @@ int plot(const Args& args) {
   opt.streamline_seeds = static_cast<int>(a.get_int("--seeds", opt.streamline_seeds, 2, 200));
   opt.streamlines = !a.has("--no-streamlines");
   opt.gaussians = !a.has("--no-gaussians");
-  const seds::DsModel model = load_model_file(a.positional[0]);
+  const seds::DsModel model = seds::load_model(a.positional[0]).model;
   seds::DemoSet demos;
   std::vector<Eigen::MatrixXd> repro;
   if (a.positional.size() > 1) {
     demos = seds::load_demos({a.positional.begin() + 1, a.positional.end()});
-    if (!a.has("--no-reproductions")) repro = seds::evaluate_model(model, demos).reproductions;
+    if (!a.has("--no-reproductions")) repro = seds::evaluate(model, demos).reproductions;
   }
   demos.units = model.units;
   const seds::PlotLayout L = seds::plot_model(model, demos, repro, opt, out);

@@ -1,8 +1,11 @@
-// pbd train — learn a SEDS model from demonstrations (a thin shell over pbd::seds::train_motion).
+// pbd train — learn a SEDS model from demonstrations (a thin shell over pbd::seds::train_motion, evaluate and
+// save_model).
 #include "../command.hpp"
 #include "common.hpp"
 
 #include "pbd/seds/bench.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/model_io.hpp"
 
 #include <iomanip>
 #include <iostream>
@@ -12,27 +15,24 @@ namespace {
 
 int run_train(const Args& args);
 
-const Command reg{"train", "train a SEDS model from demonstrations (CSV, .mat or folders)",
-                  "  pbd train DEMOS... -o MODEL.yaml [--solver ipopt|cobyla|bobyqa|slsqp|auglag|mma|ccsaq|lbfgs|auto]\n"
-                  "            [--objective likelihood|mse] [--stability constraint|parametrised|lyapunov]\n"
-                  "            [--k N|auto] [--k-max N] [--seed N] [--max-iter N] [--restarts N] [--resample N]\n"
-                  "            [--target x,y,..] [--time-limit S] [--units U] [--name NAME] [--shift-to-goal] [--smooth] [--quiet]\n"
-                  "  DEMOS: CSV files (demo,t,x,y[,z],vx,vy[,vz]), LASA .mat files or folders of them: ONE motion.\n"
-                  "  --k auto chooses K by BIC over 1..--k-max (default 8). Progress goes to stderr.",
-                  &run_train};
+const std::string usage_text = std::string(
+    "  pbd train DEMOS... -o MODEL.yaml [--units U] [--name NAME] [--quiet] [options below]\n"
+    "  DEMOS: CSV files (demo,t,x,y[,z],vx,vy[,vz]), LASA .mat files or folders of them: ONE motion.\n"
+    "  --k auto (default) chooses K by BIC over 1..--k-max (default 8). Progress goes to stderr. The model file\n"
+    "  (pbdds-ds-model YAML) records K, seed, objective, stability, solver, preprocessing and the training metrics.\n") +
+    training_usage();
+
+const Command reg{"train", "train a SEDS model from demonstrations (CSV, .mat or folders)", usage_text.c_str(), &run_train};
 
 int train(const Args& args) {
   seds::TrainConfig cfg;
-  std::string output;
   auto names = training_option_names();
   names.insert({"-o", "--output", "--units", "--name"});
-  const ParsedArgs a(args, names, {"--shift-to-goal", "--smooth", "--quiet"});
+  const ParsedArgs a(args, names, training_flag_names());
   const std::string note = training_config(a, cfg);
-  output = a.get("-o", a.get("--output"));
+  const std::string output = a.get("-o", a.get("--output"));
   if (output.empty()) throw UsageError("missing -o MODEL.yaml");
   if (a.positional.empty()) throw UsageError("no demonstrations given");
-  cfg.shift_to_goal = a.has("--shift-to-goal");
-  cfg.smooth = a.has("--smooth");
 
   seds::DemoSet demos = seds::load_demos(a.positional);
   if (a.has("--units")) demos.units = a.get("--units");
@@ -54,8 +54,9 @@ int train(const Args& args) {
     std::cout << "\n";
   }
   std::cout << "K = " << out.k << (out.bic.rows.empty() ? " (given)" : " (by BIC)") << "\n"
-            << "solver " << r.solver << ", objective " << (cfg.seds.objective == seds::Objective::Mse ? "mse" : "likelihood")
-            << ", status " << seds::to_string(r.status) << (r.message.empty() ? "" : " — " + r.message) << "\n"
+            << "solver " << r.solver << ", objective " << seds::to_string(cfg.seds.objective) << ", stability "
+            << seds::to_string(cfg.seds.stability) << ", status " << seds::to_string(r.status)
+            << (r.message.empty() ? "" : " — " + r.message) << "\n"
             << "training time " << seconds_text(out.seconds) << " (EM/BIC " << seconds_text(out.em_seconds) << "), "
             << r.evaluations << " cost evaluations, " << r.iterations << " iterations, " << r.runs << " run(s), "
             << r.num_parameters << " parameters\n"
@@ -66,12 +67,15 @@ int train(const Args& args) {
     std::cerr << "pbd train: training failed: " << r.message << "\n";
     return 1;
   }
-  const seds::Evaluation ev = seds::evaluate_model(r.model, out.prepared);
+  const seds::MetricsReport ev = seds::evaluate(r.model, out.prepared);
   std::cout << "\nmetrics on the training demos (after preprocessing):\n\n"
-            << seds::evaluation_markdown(ev, out.prepared, r.model.units) << "\n";
-  save_model_file(r.model, output,
-                  "trained by pbd train on " + std::to_string(demos.demos.size()) + " demos of '" + demos.name + "'; " +
-                      out.training.preprocessing);
+            << seds::metrics_markdown(ev, out.prepared, r.model.units) << "\n";
+  auto opts = given_options(a, training_option_names());
+  for (const auto& [k, v] : given_options(a, training_flag_names())) opts[k] = v;
+  std::string files;
+  for (const auto& p : a.positional) files += (files.empty() ? "" : ",") + p;
+  opts["data"] = files;
+  seds::save_model(output, seds::model_file(out, cfg, &ev, opts));
   std::cout << "model written to " << output << "\n";
   return 0;
 }

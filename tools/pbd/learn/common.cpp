@@ -1,12 +1,8 @@
 // Shared pieces of the learning subcommands (see common.hpp).
 #include "common.hpp"
 
-#include "pbd/seds/ds.hpp"
+#include "pbd/seds/preprocess.hpp"
 
-#include <yaml-cpp/yaml.h>
-
-#include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -58,159 +54,144 @@ std::string seconds_text(double s) {
 }
 
 // ----------------------------------------------------------------------------------------------------------
-// Model files: the CLI's own YAML layout (the library has no model file API yet).
+// Option parsing
+
+seds::Solver parse_solver(const std::string& s) {
+  if (s == "auto") return seds::Solver::Auto;
+  if (s == "ipopt") return seds::Solver::Ipopt;
+  if (s == "cobyla") return seds::Solver::NloptCobyla;
+  if (s == "bobyqa") return seds::Solver::NloptBobyqa;
+  if (s == "slsqp") return seds::Solver::NloptSlsqp;
+  if (s == "auglag") return seds::Solver::NloptAuglagLbfgs;
+  if (s == "mma") return seds::Solver::NloptMma;
+  if (s == "ccsaq") return seds::Solver::NloptCcsaq;
+  if (s == "lbfgs") return seds::Solver::NloptLbfgs;
+  try {
+    return seds::solver_from_string(s);
+  } catch (const seds::Error&) {
+    throw UsageError("--solver: unknown solver '" + s + "' (ipopt, cobyla, bobyqa, slsqp, auglag, mma, ccsaq, lbfgs, auto)");
+  }
+}
 
 namespace {
 
-const char* objective_name(seds::Objective o) { return o == seds::Objective::Mse ? "mse" : "likelihood"; }
-const char* stability_name(seds::StabilityMode s) {
-  return s == seds::StabilityMode::Parametrised ? "parametrised" : s == seds::StabilityMode::Lyapunov ? "lyapunov" : "constraint";
-}
-
-void emit_vector(YAML::Emitter& e, const Eigen::VectorXd& v) {
-  e << YAML::Flow << YAML::BeginSeq;
-  for (Eigen::Index i = 0; i < v.size(); ++i) e << v(i);
-  e << YAML::EndSeq;
-}
-void emit_matrix(YAML::Emitter& e, const Eigen::MatrixXd& m) {  // list of rows
-  e << YAML::BeginSeq;
-  for (Eigen::Index r = 0; r < m.rows(); ++r) emit_vector(e, m.row(r).transpose());
-  e << YAML::EndSeq;
-}
-
-std::string where(const std::string& path, const YAML::Node& n, const std::string& key) {
-  const auto m = n.Mark();
-  return path + (m.line >= 0 ? " line " + std::to_string(m.line + 1) : "") + ", key '" + key + "'";
-}
-
-Eigen::VectorXd read_vector(const std::string& path, const YAML::Node& n, const std::string& key, Eigen::Index size) {
-  if (!n || !n.IsSequence()) throw seds::Error(where(path, n, key) + ": expected a list of numbers");
-  if (size >= 0 && static_cast<Eigen::Index>(n.size()) != size) {
-    throw seds::Error(where(path, n, key) + ": " + std::to_string(n.size()) + " values, expected " + std::to_string(size));
+double one_number(const ParsedArgs& a, const char* name, double lo, double hi) {
+  const auto v = ParsedArgs::to_doubles(name, a.get(name));
+  if (v.size() != 1) throw UsageError(std::string(name) + " takes one number");
+  if (!(v[0] >= lo && v[0] <= hi)) {
+    std::ostringstream o;
+    o << name << ": " << a.get(name) << " is out of range [" << lo << ", " << hi << "]";
+    throw UsageError(o.str());
   }
-  Eigen::VectorXd v(static_cast<Eigen::Index>(n.size()));
-  for (std::size_t i = 0; i < n.size(); ++i) {
-    try {
-      v(static_cast<Eigen::Index>(i)) = n[i].as<double>();
-    } catch (const YAML::Exception&) {
-      throw seds::Error(where(path, n[i], key) + ": element " + std::to_string(i) + " is not a number");
+  return v[0];
+}
+
+seds::ResampleMode resample_mode(const std::string& s) {
+  if (s == "time") return seds::ResampleMode::Time;
+  if (s == "arclength" || s == "arc-length" || s == "arc") return seds::ResampleMode::ArcLength;
+  throw UsageError("--resample: mode '" + s + "' (time or arclength)");
+}
+
+void preprocessing_config(const ParsedArgs& a, seds::PreprocessOptions& p) {
+  if (a.has("--velocity")) {
+    const std::string v = a.get("--velocity");
+    if (v == "fd" || v == "forward") p.velocity = seds::VelocityMethod::ForwardDifference;
+    else if (v == "sg" || v == "savitzky-golay") p.velocity = seds::VelocityMethod::SavitzkyGolay;
+    else if (v == "recorded" || v == "file") p.velocity = seds::VelocityMethod::Recorded;
+    else throw UsageError("--velocity: '" + v + "' (fd, sg or recorded)");
+  }
+  if (a.has("--sg-order")) p.sg_order = static_cast<int>(a.get_int("--sg-order", p.sg_order, 1, 6));
+  if (a.has("--sg-window")) {
+    p.sg_window = static_cast<int>(a.get_int("--sg-window", p.sg_window, 3, 100001));
+    if (p.sg_window % 2 == 0 || p.sg_window < p.sg_order + 2) {
+      throw UsageError("--sg-window: " + std::to_string(p.sg_window) + " (odd and >= --sg-order + 2 = " +
+                       std::to_string(p.sg_order + 2) + ")");
     }
   }
-  return v;
-}
-Eigen::MatrixXd read_matrix(const std::string& path, const YAML::Node& n, const std::string& key, int rows, int cols) {
-  if (!n || !n.IsSequence() || static_cast<int>(n.size()) != rows) {
-    throw seds::Error(where(path, n, key) + ": expected " + std::to_string(rows) + " rows of " + std::to_string(cols) + " numbers");
+  if ((a.has("--sg-window") || a.has("--sg-order") || a.has("--sg-smooth")) && a.has("--velocity") &&
+      p.velocity != seds::VelocityMethod::SavitzkyGolay) {
+    throw UsageError("--sg-window/--sg-order/--sg-smooth need --velocity sg");
   }
-  Eigen::MatrixXd m(rows, cols);
-  for (int r = 0; r < rows; ++r) m.row(r) = read_vector(path, n[static_cast<std::size_t>(r)], key, cols).transpose();
-  return m;
+  if (a.has("--sg-window") || a.has("--sg-order") || a.has("--sg-smooth")) p.velocity = seds::VelocityMethod::SavitzkyGolay;
+  if (a.has("--sg-smooth")) p.sg_smooth_positions = true;
+  if (a.has("--trim")) p.trim_speed = one_number(a, "--trim", 0.0, 0.99);
+  if (a.has("--resample")) {
+    std::string v = a.get("--resample");
+    const auto sep = v.find_first_of(":,");
+    p.resample = seds::ResampleMode::Time;
+    if (sep != std::string::npos) {
+      p.resample = resample_mode(v.substr(sep + 1));
+      v = v.substr(0, sep);
+    }
+    p.resample_points = static_cast<int>(ParsedArgs::to_int("--resample", v, 0, 10000000));
+    if (p.resample_points == 0) p.resample = seds::ResampleMode::None;
+    else if (p.resample_points < 3) throw UsageError("--resample: " + v + " (0 or at least 3 points)");
+  }
+  if (a.has("--resample-mode")) {
+    if (!a.has("--resample")) throw UsageError("--resample-mode needs --resample N");
+    if (p.resample != seds::ResampleMode::None) p.resample = resample_mode(a.get("--resample-mode"));
+  }
+  if (a.has("--target")) {
+    const auto v = ParsedArgs::to_doubles("--target", a.get("--target"));
+    p.target = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  }
+  if (a.has("--scale")) {
+    const std::string v = a.get("--scale");
+    if (v == "rms") p.scale_mode = seds::ScaleMode::Rms;
+    else if (v == "max") p.scale_mode = seds::ScaleMode::MaxDistance;
+    else if (v == "none") p.scale_mode = seds::ScaleMode::None;
+    else {
+      p.scale_mode = seds::ScaleMode::Fixed;
+      p.fixed_scale = one_number(a, "--scale", 1e-300, 1e300);
+      if (!(p.fixed_scale > 0)) throw UsageError("--scale: '" + v + "' (rms, max, none or a positive number)");
+    }
+  }
+  if (a.has("--end-tolerance")) p.end_tolerance = one_number(a, "--end-tolerance", 0.0, 1e9);
+  if (a.has("--no-end-check")) p.end_tolerance = 0.0;
+  if (a.has("--shift-to-target")) p.shift_to_target = true;
+  if (a.has("--subsample")) p.subsample = static_cast<int>(a.get_int("--subsample", 1, 1, 1000000));
 }
 
 }  // namespace
 
-void save_model_file(const seds::DsModel& m, const std::string& path, const std::string& comment) {
-  YAML::Emitter e;
-  e.SetDoublePrecision(17);
-  e << YAML::Comment("pbd SEDS model: f(x) = scale * sum_k h_k(xn) A_k xn, xn = (x - target) / scale" +
-                     (comment.empty() ? std::string() : "\n" + comment));
-  e << YAML::BeginMap;
-  e << YAML::Key << "format" << YAML::Value << "pbd-seds-model";
-  e << YAML::Key << "version" << YAML::Value << 1;
-  e << YAML::Key << "name" << YAML::Value << m.name;
-  e << YAML::Key << "d" << YAML::Value << m.d;
-  e << YAML::Key << "k" << YAML::Value << m.k();
-  e << YAML::Key << "units" << YAML::Value << m.units;
-  e << YAML::Key << "frame" << YAML::Value << m.frame;
-  e << YAML::Key << "objective" << YAML::Value << objective_name(m.objective);
-  e << YAML::Key << "stability" << YAML::Value << stability_name(m.stability);
-  e << YAML::Key << "solver" << YAML::Value << m.solver;
-  e << YAML::Key << "stability_margin" << YAML::Value << m.stability_margin;
-  e << YAML::Key << "scale" << YAML::Value << m.scale;
-  e << YAML::Key << "target" << YAML::Value;
-  emit_vector(e, m.target);
-  e << YAML::Key << "priors" << YAML::Value;
-  emit_vector(e, m.priors);
-  e << YAML::Key << "mu" << YAML::Value << YAML::BeginSeq;
-  for (int k = 0; k < m.k(); ++k) emit_vector(e, m.mu.col(k));
-  e << YAML::EndSeq;
-  e << YAML::Key << "sigma" << YAML::Value << YAML::BeginSeq;
-  for (const auto& s : m.sigma) emit_matrix(e, s);
-  e << YAML::EndSeq;
-  e << YAML::Key << "A" << YAML::Value << YAML::BeginSeq;
-  for (const auto& a : m.A) emit_matrix(e, a);
-  e << YAML::EndSeq;
-  e << YAML::Key << "P" << YAML::Value;
-  emit_matrix(e, m.P.size() ? m.P : Eigen::MatrixXd::Identity(m.d, m.d));
-  e << YAML::EndMap;
-  std::ofstream f(path);
-  if (!f) throw seds::Error(path + ": cannot write the model file");
-  f << e.c_str() << "\n";
-  if (!f) throw seds::Error(path + ": error while writing the model file");
+std::string training_config(const ParsedArgs& a, seds::TrainConfig& c) {
+  std::string note;
+  if (a.has("--objective")) {
+    const std::string obj = a.get("--objective");
+    if (obj == "likelihood") c.seds.objective = seds::Objective::Likelihood;
+    else if (obj == "mse") c.seds.objective = seds::Objective::Mse;
+    else throw UsageError("--objective: '" + obj + "' (likelihood or mse)");
+  }
+  if (a.has("--solver")) c.seds.solver = parse_solver(a.get("--solver"));
+  const bool unconstrained = c.seds.solver == seds::Solver::NloptBobyqa || c.seds.solver == seds::Solver::NloptLbfgs;
+  if (a.has("--stability")) {
+    const std::string st = a.get("--stability");
+    if (st == "constraint") c.seds.stability = seds::StabilityMode::Constraint;
+    else if (st == "parametrised" || st == "parameterised") c.seds.stability = seds::StabilityMode::Parametrised;
+    else if (st == "lyapunov") c.seds.stability = seds::StabilityMode::Lyapunov;
+    else throw UsageError("--stability: '" + st + "' (constraint, parametrised or lyapunov)");
+  } else if (unconstrained) {
+    c.seds.stability = seds::StabilityMode::Parametrised;
+    note = std::string(seds::to_string(c.seds.solver)) + " handles no nonlinear constraints: using --stability parametrised";
+  }
+  if (a.has("--k")) {
+    const std::string k = a.get("--k");
+    c.k = k == "auto" ? 0 : static_cast<int>(ParsedArgs::to_int("--k", k, 1, 50));
+  }
+  c.k_max = static_cast<int>(a.get_int("--k-max", c.k_max, 1, 50));
+  c.seed = static_cast<unsigned>(a.get_int("--seed", c.seed, 0, 4294967295L));
+  c.seds.max_iterations = static_cast<int>(a.get_int("--max-iter", c.seds.max_iterations, 1, 100000000));
+  c.seds.restarts = static_cast<int>(a.get_int("--restarts", c.seds.restarts, 0, 1000));
+  if (a.has("--time-limit")) c.seds.time_limit_s = one_number(a, "--time-limit", 0.0, 1e7);
+  preprocessing_config(a, c.preprocess);
+  return note;
 }
 
-seds::DsModel load_model_file(const std::string& path) {
-  YAML::Node y;
-  try {
-    y = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw seds::Error(path + ": cannot open the model file");
-  } catch (const YAML::Exception& e) {
-    throw seds::Error(path + " line " + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
-  }
-  if (!y.IsMap() || !y["format"] || y["format"].as<std::string>("") != "pbd-seds-model") {
-    throw seds::Error(path + ": not a pbd SEDS model file (key 'format: pbd-seds-model' missing)");
-  }
-  const auto get_int = [&](const char* key) {
-    try {
-      return y[key].as<int>();
-    } catch (const YAML::Exception&) {
-      throw seds::Error(where(path, y[key], key) + ": missing or not an integer");
-    }
-  };
-  seds::DsModel m;
-  m.d = get_int("d");
-  const int K = get_int("k");
-  if (m.d < 1 || m.d > 7) throw seds::Error(where(path, y["d"], "d") + ": " + std::to_string(m.d) + " (1..7)");
-  if (K < 1) throw seds::Error(where(path, y["k"], "k") + ": " + std::to_string(K) + " (need >= 1)");
-  m.name = y["name"].as<std::string>("");
-  m.units = y["units"].as<std::string>("m");
-  m.frame = y["frame"].as<std::string>("base");
-  m.solver = y["solver"].as<std::string>("");
-  const std::string obj = y["objective"].as<std::string>("likelihood");
-  m.objective = obj == "mse" ? seds::Objective::Mse : seds::Objective::Likelihood;
-  const std::string st = y["stability"].as<std::string>("constraint");
-  m.stability = st == "parametrised" ? seds::StabilityMode::Parametrised
-                : st == "lyapunov"   ? seds::StabilityMode::Lyapunov
-                                     : seds::StabilityMode::Constraint;
-  try {
-    m.scale = y["scale"].as<double>();
-  } catch (const YAML::Exception&) {
-    throw seds::Error(where(path, y["scale"], "scale") + ": missing or not a number");
-  }
-  m.target = read_vector(path, y["target"], "target", m.d);
-  m.priors = read_vector(path, y["priors"], "priors", K);
-  m.mu.resize(m.d, K);
-  const YAML::Node mu = y["mu"], sg = y["sigma"], A = y["A"];
-  for (const auto& [node, key] : {std::pair<YAML::Node, const char*>{mu, "mu"}, {sg, "sigma"}, {A, "A"}}) {
-    if (!node || !node.IsSequence() || static_cast<int>(node.size()) != K) {
-      throw seds::Error(where(path, node, key) + ": expected " + std::to_string(K) + " entries (one per Gaussian)");
-    }
-  }
-  for (int k = 0; k < K; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    m.mu.col(k) = read_vector(path, mu[kk], "mu", m.d);
-    m.sigma.push_back(read_matrix(path, sg[kk], "sigma", m.d, m.d));
-    m.A.push_back(read_matrix(path, A[kk], "A", m.d, m.d));
-  }
-  m.P = y["P"] ? read_matrix(path, y["P"], "P", m.d, m.d) : Eigen::MatrixXd::Identity(m.d, m.d);
-  try {
-    seds::validate(m);
-  } catch (const seds::Error& e) {
-    throw seds::Error(path + ": " + e.what());
-  }
-  m.stability_margin = seds::stability_margin(m);
-  return m;
+std::map<std::string, std::string> given_options(const ParsedArgs& a, const std::set<std::string>& names) {
+  std::map<std::string, std::string> out;
+  for (const auto& n : names)
+    if (a.has(n)) out["cli" + n.substr(1)] = a.get(n);
+  return out;
 }
 
 }  // namespace pbd::cli::learn

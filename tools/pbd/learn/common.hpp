@@ -1,4 +1,5 @@
-// Shared pieces of the learning subcommands: SEDS option parsing, the live progress line, model files.
+// Shared pieces of the learning subcommands: SEDS and preprocessing option parsing, the live progress line.
+// Everything else (preprocessing, metrics, model files) is the library's (pbd/seds/*.hpp).
 #pragma once
 
 #include "args.hpp"
@@ -7,71 +8,48 @@
 #include "pbd/seds/seds.hpp"
 #include "pbd/seds/types.hpp"
 
-#include <chrono>
-#include <cstdio>
+#include <map>
+#include <set>
 #include <string>
 
 namespace pbd::cli::learn {
 
-/// Options common to `train` and `bench` (all take a value).
+/// Options common to `train` and `bench` that take a value.
 inline const std::set<std::string>& training_option_names() {
-  static const std::set<std::string> s{"--solver", "--objective", "--stability", "--k", "--k-max", "--seed",
-                                       "--max-iter", "--restarts", "--resample", "--target", "--time-limit"};
+  static const std::set<std::string> s{"--solver",     "--objective", "--stability", "--k",        "--k-max",
+                                       "--seed",       "--max-iter",  "--restarts",  "--time-limit",
+                                       // preprocessing (pbd::seds::PreprocessOptions)
+                                       "--velocity",   "--sg-window", "--sg-order",  "--trim",     "--resample",
+                                       "--resample-mode", "--target", "--scale",     "--end-tolerance", "--subsample"};
   return s;
+}
+/// Flags common to `train` and `bench`.
+inline const std::set<std::string>& training_flag_names() {
+  static const std::set<std::string> s{"--shift-to-target", "--sg-smooth", "--no-end-check", "--quiet"};
+  return s;
+}
+/// Usage text of the common options.
+inline const char* training_usage() {
+  return "  SEDS:  [--solver ipopt|cobyla|bobyqa|slsqp|auglag|mma|ccsaq|lbfgs|auto] [--objective likelihood|mse]\n"
+         "         [--stability constraint|parametrised|lyapunov] [--k N|auto] [--k-max N] [--seed N] [--max-iter N]\n"
+         "         [--restarts N] [--time-limit S]\n"
+         "  Preprocessing (pbd::seds::preprocess): [--velocity fd|sg|recorded] [--sg-window N] [--sg-order N] [--sg-smooth]\n"
+         "         [--trim FRACTION] [--resample N[:time|:arclength]] [--resample-mode time|arclength] [--target x,y,..]\n"
+         "         [--scale rms|max|none|VALUE] [--end-tolerance FRACTION] [--no-end-check] [--shift-to-target]\n"
+         "         [--subsample N]\n";
 }
 
 /// Solver from the CLI name: ipopt, cobyla, bobyqa, slsqp, auglag, mma, ccsaq, lbfgs, auto (or the library
 /// spelling nlopt:slsqp, ...).
-inline seds::Solver parse_solver(const std::string& s) {
-  if (s == "auto") return seds::Solver::Auto;
-  if (s == "ipopt") return seds::Solver::Ipopt;
-  if (s == "cobyla") return seds::Solver::NloptCobyla;
-  if (s == "bobyqa") return seds::Solver::NloptBobyqa;
-  if (s == "slsqp") return seds::Solver::NloptSlsqp;
-  if (s == "auglag") return seds::Solver::NloptAuglagLbfgs;
-  if (s == "mma") return seds::Solver::NloptMma;
-  if (s == "ccsaq") return seds::Solver::NloptCcsaq;
-  if (s == "lbfgs") return seds::Solver::NloptLbfgs;
-  try {
-    return seds::solver_from_string(s);
-  } catch (const seds::Error&) {
-    throw UsageError("--solver: unknown solver '" + s + "' (ipopt, cobyla, bobyqa, slsqp, auglag, mma, ccsaq, lbfgs, auto)");
-  }
-}
+seds::Solver parse_solver(const std::string& s);
 
-/// Fills a TrainConfig from the parsed options (UsageError on bad values). Returns a note for the user when a
-/// default was adapted (e.g. bobyqa/lbfgs need the parametrised model), else "".
-inline std::string training_config(const ParsedArgs& a, seds::TrainConfig& c) {
-  std::string note;
-  const std::string obj = a.get("--objective", "likelihood");
-  if (obj == "likelihood") c.seds.objective = seds::Objective::Likelihood;
-  else if (obj == "mse") c.seds.objective = seds::Objective::Mse;
-  else throw UsageError("--objective: '" + obj + "' (likelihood or mse)");
-  c.seds.solver = parse_solver(a.get("--solver", "auto"));
-  const bool unconstrained = c.seds.solver == seds::Solver::NloptBobyqa || c.seds.solver == seds::Solver::NloptLbfgs;
-  const std::string st = a.get("--stability", unconstrained ? "parametrised" : "constraint");
-  if (st == "constraint") c.seds.stability = seds::StabilityMode::Constraint;
-  else if (st == "parametrised" || st == "parameterised") c.seds.stability = seds::StabilityMode::Parametrised;
-  else if (st == "lyapunov") c.seds.stability = seds::StabilityMode::Lyapunov;
-  else throw UsageError("--stability: '" + st + "' (constraint, parametrised or lyapunov)");
-  if (unconstrained && !a.has("--stability")) {
-    note = std::string(seds::to_string(c.seds.solver)) + " handles no nonlinear constraints: using --stability parametrised";
-  }
-  const std::string k = a.get("--k", "auto");
-  c.k = k == "auto" ? 0 : static_cast<int>(ParsedArgs::to_int("--k", k, 1, 50));
-  c.k_max = static_cast<int>(a.get_int("--k-max", 8, 1, 50));
-  c.seed = static_cast<unsigned>(a.get_int("--seed", 1, 0, 4294967295L));
-  c.seds.max_iterations = static_cast<int>(a.get_int("--max-iter", c.seds.max_iterations, 1, 100000000));
-  c.seds.restarts = static_cast<int>(a.get_int("--restarts", 0, 0, 1000));
-  c.resample = static_cast<int>(a.get_int("--resample", 0, 0, 1000000));
-  if (c.resample != 0 && c.resample < 3) throw UsageError("--resample: " + std::to_string(c.resample) + " (0 or at least 3)");
-  if (a.has("--time-limit")) c.seds.time_limit_s = static_cast<double>(a.get_int("--time-limit", 0, 0, 1000000));
-  if (a.has("--target")) {
-    const auto v = ParsedArgs::to_doubles("--target", a.get("--target"));
-    c.target = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-  }
-  return note;
-}
+/// Applies the parsed options to `c` (which holds the defaults, e.g. a dataset's preprocessing defaults): only
+/// options that were given change it. UsageError on bad values. Returns a note for the user when a default was
+/// adapted (e.g. bobyqa/lbfgs need the parametrised model), else "".
+std::string training_config(const ParsedArgs& a, seds::TrainConfig& c);
+
+/// The given command-line options as "--name value" pairs, for TrainingInfo::options of a model file.
+std::map<std::string, std::string> given_options(const ParsedArgs& a, const std::set<std::string>& names);
 
 /// Live progress on stderr: one line rewritten with '\r' on a terminal, a line every `period` seconds otherwise.
 class ProgressPrinter {
@@ -92,10 +70,6 @@ private:
   std::string prefix_;
   seds::SedsProgress latest_;
 };
-
-/// Model files (YAML). Uses the library's model_io when it provides one, else the CLI's own format.
-void save_model_file(const seds::DsModel& m, const std::string& path, const std::string& extra_yaml_comment = "");
-seds::DsModel load_model_file(const std::string& path);
 
 /// "1.23 s", "850 ms"
 std::string seconds_text(double s);

@@ -1,7 +1,7 @@
 // pbd::seds — the reusable part of `pbd train` and `pbd bench`: train one motion end to end
-// (preprocessing → K by BIC or fixed → EM → SEDS), evaluate a model on demonstrations (the metrics of
-// metrics.hpp per demo and overall), and run a stated protocol over a folder of motions with Markdown/CSV
-// tables.
+// (preprocess.hpp → K by BIC or fixed → EM → SEDS), model files of a run (model_io.hpp), metrics tables
+// (metrics.hpp: evaluate), and a stated protocol over a folder of motions with Markdown/CSV tables.
+// Nothing here re-implements preprocessing, metrics or file formats: it only composes the core.
 //
 // Protocols: "all" trains on every demo and evaluates on the same demos; "split:N/M" trains on the first N
 // demos of each motion and evaluates on the next M (the table shows train and test figures). A motion with
@@ -9,10 +9,14 @@
 #pragma once
 
 #include "pbd/seds/gmm.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/model_io.hpp"
+#include "pbd/seds/preprocess.hpp"
 #include "pbd/seds/seds.hpp"
 #include "pbd/seds/types.hpp"
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,14 +35,11 @@ DemoSet load_demos(const std::vector<std::string>& paths);
 
 /// Everything `train_motion` needs besides the demonstrations.
 struct TrainConfig {
-  SedsOptions seds;               ///< optimiser options (objective, stability, solver, iterations, restarts, seed)
+  PreprocessOptions preprocess;   ///< preprocessing (preprocess.hpp): velocities, trimming, resampling, target, scale
+  SedsOptions seds;               ///< optimiser options (objective, stability, solver, iterations, restarts)
   int k = 0;                      ///< number of Gaussians; 0 = choose by BIC over [k_min, k_max]
   int k_min = 1;                  ///< BIC range, lower end, ≥ 1
   int k_max = 8;                  ///< BIC range, upper end (clipped to what the data support), ≥ k_min
-  int resample = 0;               ///< resample every demo to this many points before training (0 = keep), else ≥ 3
-  Eigen::VectorXd target;         ///< attractor in original units; empty = from the data (mean end point)
-  bool shift_to_goal = false;     ///< translate every demo so that it ends exactly at the target (LAIR-style data)
-  bool smooth = false;            ///< smooth positions before differentiating (raw, quantised data such as LAIR)
   int em_restarts = 3;            ///< k-means restarts of the EM initialisation, ≥ 1
   unsigned seed = 1;              ///< seeds k-means/EM and SEDS (overrides seds.seed)
 };
@@ -46,45 +47,38 @@ struct TrainConfig {
 /// What `train_motion` produced.
 struct TrainOutcome {
   SedsResult result;              ///< the SEDS result (model, status, evaluations, margin, ...)
-  TrainingSet training;           ///< the normalised training data that was fitted
-  DemoSet prepared;               ///< the demos after shifting/resampling, original units (what metrics compare to)
+  TrainingSet training;           ///< the normalised training data that was fitted (preprocess())
+  DemoSet prepared;               ///< prepare_demos(): the demos after preprocessing, original units, with the
+                                  ///< estimated velocities in Demo::vel (what metrics compare the model with)
   BicTable bic;                   ///< BIC table when K was chosen automatically (rows empty otherwise)
   int k = 0;                      ///< the K used
   double em_seconds = 0.0;        ///< wall-clock time of BIC + EM [s]
   double seconds = 0.0;           ///< wall-clock time of the whole call (preprocessing + EM + SEDS) [s]
 };
 
-/// Trains a SEDS model on one motion. Throws Error on bad data or options (naming the demo / option);
-/// an optimisation that fails is reported in result.status, not thrown.
+/// Trains a SEDS model on one motion: preprocess() → K by BIC or fixed → EM → train_seds(). Throws Error on bad
+/// data or options (naming the demo / option); an optimisation that fails is reported in result.status, not
+/// thrown. A model that train_seds returns is used as is: it must validate (ds.hpp), else the status is Failed.
 TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& config, const ProgressCallback& progress = {});
 
-// ------------------------------------------------------------------------------------------------------
-// Evaluating a model on demonstrations
+/// Demos that were not trained on (e.g. a protocol's test demos), prepared like the training demos: the same
+/// options with the target fixed to `target` (the model's), so velocities and shifts match. Original units.
+DemoSet prepare_like_training(const DemoSet& demos, const TrainConfig& config, const Eigen::VectorXd& target);
 
-/// The metrics of one demonstration (or their mean over several), original units. See docs/metrics.md.
-struct MotionMetrics {
-  int demos = 0;                  ///< how many demonstrations the figures cover
-  double vrmse = 0.0;             ///< velocity RMSE sqrt(mean ‖f(ξ) − ξ̇‖²) [unit/s]
-  double direction_error = 0.0;   ///< mean |1 − cos∠(f(ξ), ξ̇)|
-  double swept_area = 0.0;        ///< swept error area between reproduction and demo [unit²] (mean per demo)
-  double dtw = 0.0;               ///< DTW distance, unnormalised, Euclidean local cost [unit] (mean per demo)
-  double frechet = 0.0;           ///< discrete Fréchet distance [unit] (mean per demo)
-  double final_error = 0.0;       ///< ‖x̂(T) − target‖ at the demo's duration [unit] (mean per demo)
-};
+/// The named figures stored in a model file's `metrics` map (model_io.hpp) from a metrics report:
+/// vrmse, vrmse_per_dim, direction_error, swept_area, dtw, dtw_per_length, frechet, final_error,
+/// time_to_converge, converged (0/1), stability_margin, demos.
+std::map<std::string, double> metrics_map(const MetricsReport& report);
 
-/// Per-demo and overall metrics of a model on a set of demonstrations.
-struct Evaluation {
-  std::vector<MotionMetrics> per_demo;  ///< one entry per demo (demos = 1)
-  MotionMetrics overall;                ///< vrmse and direction error over all points; the others the mean per demo
-  std::vector<Eigen::MatrixXd> reproductions;  ///< each demo reproduced from its first point on its own time grid (d×N)
-};
+/// A model file of a training run: the model, TrainingInfo (K, seed, objective, stability, solver, the
+/// preprocessing record and the options below) and, if given, the metrics on the training demos.
+/// `options` adds free-form settings (e.g. the data files) to those train_motion used.
+ModelFile model_file(const TrainOutcome& outcome, const TrainConfig& config, const MetricsReport* metrics = nullptr,
+                     const std::map<std::string, std::string>& options = {});
 
-/// Evaluates `model` on `demos` (original units; velocities from the file or by finite differences).
-/// Throws Error naming the demo if its dimension differs from the model's.
-Evaluation evaluate_model(const DsModel& model, const DemoSet& demos);
-
-/// The same metrics table as printed by `pbd eval` (Markdown).
-std::string evaluation_markdown(const Evaluation& e, const DemoSet& demos, const std::string& units);
+/// The metrics table printed by `pbd train` and `pbd eval` (Markdown): one row per demo and the overall row
+/// (MetricsReport::mean), in the demos' unit.
+std::string metrics_markdown(const MetricsReport& report, const DemoSet& demos, const std::string& units);
 
 // ------------------------------------------------------------------------------------------------------
 // Benchmarks over a folder of motions
@@ -93,7 +87,7 @@ std::string evaluation_markdown(const Evaluation& e, const DemoSet& demos, const
 enum class BenchDataset {
   Lasa,        ///< LASA Handwriting .mat files in the user's folder (never shipped)
   Csv,         ///< a folder of CSV files, one motion per file
-  Lair,        ///< CSV folder of the LAIR dataset: shift each demo to the goal, smooth (raw pixels)
+  Lair,        ///< CSV folder of the LAIR dataset (px): shift each demo to the goal, Savitzky–Golay velocities
   HelloWorld   ///< CSV folder of the HelloWorld dataset (units cm)
 };
 /// "lasa", "csv", "lair", "helloworld" (case-insensitive); throws Error otherwise.
@@ -109,6 +103,9 @@ struct BenchProtocol {
 BenchProtocol parse_protocol(const std::string& text);
 /// One sentence describing the protocol, for table headers.
 std::string describe(const BenchProtocol& p);
+/// One line describing preprocessing options (velocity method, trim, resampling, target, shift, scale), for
+/// table headers and model files.
+std::string describe(const PreprocessOptions& p);
 
 /// A benchmark run.
 struct BenchOptions {
@@ -116,7 +113,8 @@ struct BenchOptions {
   std::string data_dir;           ///< the folder with the motion files
   std::vector<std::string> shapes;  ///< motions to run (file stems); empty = every motion in the folder
   BenchProtocol protocol;         ///< train/test split
-  TrainConfig train;              ///< training options (the dataset kind may set shift_to_goal / smooth)
+  TrainConfig train;              ///< training options (with_dataset_defaults may adapt train.preprocess)
+  bool dataset_defaults = true;   ///< apply with_dataset_defaults() in run_bench
 };
 
 /// One motion's line in the tables.
@@ -126,11 +124,12 @@ struct BenchRow {
   int k = 0;                      ///< K used
   int n_train = 0;                ///< demos trained on
   int n_test = 0;                 ///< demos evaluated on (= n_train for "all")
-  MotionMetrics train;            ///< metrics on the training demos
-  MotionMetrics test;             ///< metrics on the test demos (= train for "all")
+  DemoMetrics train;              ///< MetricsReport::mean on the training demos (after preprocessing)
+  DemoMetrics test;               ///< the same on the test demos (= train for "all")
   double seconds = 0.0;           ///< training time (preprocessing + EM + SEDS) [s]
   int evaluations = 0;            ///< cost evaluations of the optimiser
   double stability_margin = 0.0;  ///< max_k λ_max(A_k + A_kᵀ) (< 0: stable)
+  std::string solver;             ///< the solver that ran (e.g. "ipopt" when Solver::Auto chose it)
   std::string status;             ///< SEDS status, "skipped: ..." or "error: ..."
   bool ok = false;                ///< a model was trained and evaluated
 };
@@ -145,7 +144,10 @@ struct BenchReport {
 /// motion files, or a requested shape is missing (naming it and the folder).
 std::vector<std::string> bench_motions(const BenchOptions& options);
 
-/// Applies the dataset kind's defaults to the training options (LAIR: shift to goal + smoothing).
+/// Sets the dataset kind's preprocessing defaults in options.train.preprocess (callers that let users override
+/// them apply this first, then the overrides, and clear dataset_defaults). LAIR (integer pixels, demos end only
+/// near a common point): shift_to_target, end_tolerance 0 (no check), Savitzky–Golay velocities (window 15,
+/// order 3) with smoothed positions. The other kinds: unchanged.
 BenchOptions with_dataset_defaults(BenchOptions options);
 
 /// Runs the protocol over the motions; `on_motion(i, n, row)` is called after each motion (for progress).

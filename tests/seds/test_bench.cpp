@@ -1,0 +1,304 @@
+// Tests of bench.hpp: train_motion over the core's preprocessing, model files of a run, the protocols
+// (all, split:N/M) and their Markdown/CSV tables. Small generated data only (no ../shared), fast.
+#include "pbd/seds/bench.hpp"
+#include "pbd/seds/io.hpp"
+#include "pbd/seds/metrics.hpp"
+#include "pbd/seds/model_io.hpp"
+#include "pbd/seds/preprocess.hpp"
+#include "pbd/seds/synthetic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace pbd::seds;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A quick, deterministic training configuration (small K, few iterations; NLopt SLSQP is always built).
+TrainConfig quick_config(int k = 2) {
+  TrainConfig c;
+  c.k = k;
+  c.seds.solver = Solver::NloptSlsqp;
+  c.seds.max_iterations = 150;
+  c.em_restarts = 1;
+  c.seed = 3;
+  return c;
+}
+
+DemoSet shape_demos(SyntheticShape shape, int n, int points, std::uint64_t seed, double units_scale = 1.0) {
+  SyntheticOptions o;
+  o.shape = shape;
+  o.n_demos = n;
+  o.points = points;
+  o.seed = seed;
+  o.units_scale = units_scale;
+  DemoSet d = make_synthetic_demos(o);
+  d.name = to_string(shape);
+  return d;
+}
+
+// A fresh folder under the test's temporary directory.
+fs::path fresh_dir(const std::string& name) {
+  const fs::path p = fs::path(::testing::TempDir()) / ("pbd_test_bench_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+int count_lines_starting_with_letter(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line))
+    if (!line.empty() && std::isalpha(static_cast<unsigned char>(line[0]))) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(BenchProtocol, ParsesAllAndSplitAndRejectsTheRest) {
+  EXPECT_EQ(parse_protocol("all").train, 0);
+  const BenchProtocol p = parse_protocol("split:4/3");
+  EXPECT_EQ(p.train, 4);
+  EXPECT_EQ(p.test, 3);
+  for (const char* bad : {"split:4", "split:0/3", "split:4/0", "split:4/3x", "some", ""}) EXPECT_THROW(parse_protocol(bad), Error) << bad;
+  EXPECT_NE(describe(p).find("the first 4 demos"), std::string::npos);
+  EXPECT_EQ(parse_bench_dataset("HelloWorld"), BenchDataset::HelloWorld);
+  EXPECT_EQ(parse_bench_dataset("lair"), BenchDataset::Lair);
+  EXPECT_THROW(parse_bench_dataset("nosuch"), Error);
+}
+
+TEST(BenchDefaults, LairGetsShiftAndSavitzkyGolayOthersNothing) {
+  BenchOptions o;
+  o.dataset = BenchDataset::Lair;
+  const PreprocessOptions p = with_dataset_defaults(o).train.preprocess;
+  EXPECT_TRUE(p.shift_to_target);
+  EXPECT_EQ(p.velocity, VelocityMethod::SavitzkyGolay);
+  EXPECT_EQ(p.end_tolerance, 0.0);
+  o.dataset = BenchDataset::HelloWorld;
+  const PreprocessOptions h = with_dataset_defaults(o).train.preprocess;
+  EXPECT_FALSE(h.shift_to_target);
+  EXPECT_EQ(h.velocity, VelocityMethod::ForwardDifference);
+}
+
+// train_motion must train on exactly what preprocess() makes of the demos, and `prepared` must be
+// prepare_demos() of them (so the metrics compare with the velocities the model was fitted to).
+TEST(TrainMotion, UsesTheCorePreprocessing) {
+  DemoSet demos = shape_demos(SyntheticShape::Angle, 3, 80, 5, 100.0);
+  TrainConfig c = quick_config(2);
+  c.preprocess.velocity = VelocityMethod::SavitzkyGolay;
+  c.preprocess.sg_window = 7;
+  c.preprocess.resample = ResampleMode::ArcLength;
+  c.preprocess.resample_points = 60;
+  const TrainOutcome out = train_motion(demos, c);
+  const TrainingSet ts = preprocess(demos, c.preprocess);
+  EXPECT_EQ(out.training.preprocessing, ts.preprocessing);
+  ASSERT_EQ(out.training.size(), ts.size());
+  EXPECT_EQ(out.training.x, ts.x);
+  EXPECT_EQ(out.training.xd, ts.xd);
+  const DemoSet prep = prepare_demos(demos, c.preprocess);
+  ASSERT_EQ(out.prepared.demos.size(), prep.demos.size());
+  for (std::size_t i = 0; i < prep.demos.size(); ++i) {
+    EXPECT_EQ(out.prepared.demos[i].pos, prep.demos[i].pos);
+    EXPECT_EQ(out.prepared.demos[i].vel, prep.demos[i].vel);
+  }
+  EXPECT_EQ(out.k, 2);
+  ASSERT_NE(out.result.status, TrainStatus::Failed) << out.result.message;
+  EXPECT_LT(out.result.model.stability_margin, 0.0);
+  EXPECT_EQ(out.result.model.name, demos.name);
+  // bad options are errors that name the option
+  TrainConfig bad = c;
+  bad.preprocess.resample_points = 2;
+  try {
+    train_motion(demos, bad);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("resample_points"), std::string::npos) << e.what();
+  }
+}
+
+// The model is fitted to the velocities of the training demos, so on a motion it can represent exactly (a linear
+// stable system, K = 1) the velocities of the demos must agree in direction: ė ≈ 0 with a small Vrmse,
+// whatever the units (here millimetres) and whether the demos come with recorded velocities or not.
+TEST(TrainMotion, DirectionErrorIsSmallOnAMotionTheModelCanRepresent) {
+  Eigen::MatrixXd starts(2, 3);
+  starts << 1.0, -0.8, 0.3, 0.6, 0.9, -1.0;
+  DemoSet demos = make_linear_demos(default_stable_matrix(2), 100.0 * starts, 120, 4.0);
+  demos.name = "linear";
+  demos.units = "mm";
+  for (const bool recorded : {true, false}) {
+    DemoSet in = demos;
+    if (!recorded)
+      for (auto& d : in.demos) d.vel.resize(0, 0);
+    TrainConfig c = quick_config(1);
+    c.seds.max_iterations = 300;
+    const TrainOutcome out = train_motion(in, c);
+    ASSERT_NE(out.result.status, TrainStatus::Failed) << out.result.message;
+    const MetricsReport m = evaluate(out.result.model, out.prepared);
+    double speed = 0;
+    long n = 0;
+    for (const auto& d : out.prepared.demos) {
+      speed += d.vel.colwise().squaredNorm().sum();
+      n += d.vel.cols();
+    }
+    speed = std::sqrt(speed / static_cast<double>(n));
+    EXPECT_LT(m.mean.direction_error, 0.02) << "recorded velocities: " << recorded;
+    EXPECT_LT(m.mean.vrmse, 0.1 * speed) << "recorded velocities: " << recorded;
+    // the pooled figure is the core's direction_error over all points
+    Eigen::MatrixXd pred(2, n), ref(2, n);
+    long c0 = 0;
+    const DsEvaluator ev(out.result.model);
+    for (const auto& d : out.prepared.demos) {
+      pred.middleCols(c0, d.pos.cols()) = ev.velocities(d.pos);
+      ref.middleCols(c0, d.pos.cols()) = d.vel;
+      c0 += d.pos.cols();
+    }
+    EXPECT_NEAR(m.mean.direction_error, direction_error(pred, ref), 1e-12);
+  }
+}
+
+TEST(TrainMotion, PrepareLikeTrainingUsesTheModelsTarget) {
+  DemoSet demos = shape_demos(SyntheticShape::CShape, 4, 60, 9);
+  for (auto& d : demos.demos) d.pos.colwise() += Eigen::Vector2d(0.5, -0.25);
+  TrainConfig c = quick_config(1);
+  c.preprocess.shift_to_target = true;
+  DemoSet test;
+  test.demos.assign(demos.demos.begin() + 3, demos.demos.end());
+  test.demos[0].pos.colwise() += Eigen::Vector2d(0.01, 0.02);  // ends a little off the target
+  const Eigen::Vector2d target(0.5, -0.25);
+  const DemoSet p = prepare_like_training(test, c, target);
+  ASSERT_EQ(p.demos.size(), 1u);
+  EXPECT_NEAR((p.demos[0].pos.rightCols(1) - target).norm(), 0.0, 1e-12);  // shifted to the given target
+  EXPECT_EQ(p.demos[0].vel.cols(), p.demos[0].pos.cols());
+}
+
+TEST(ModelFileOfARun, RecordsTrainingInfoAndMetricsAndLoadsBack) {
+  DemoSet demos = shape_demos(SyntheticShape::SShape, 2, 70, 4);
+  TrainConfig c = quick_config(2);
+  c.preprocess.trim_speed = 0.01;
+  const TrainOutcome out = train_motion(demos, c);
+  ASSERT_NE(out.result.status, TrainStatus::Failed) << out.result.message;
+  const MetricsReport m = evaluate(out.result.model, out.prepared);
+  const ModelFile f = model_file(out, c, &m, {{"data", "demos.csv"}});
+  EXPECT_EQ(f.training.k, 2);
+  EXPECT_EQ(f.training.seed, 3u);
+  EXPECT_EQ(f.training.objective, "likelihood");
+  EXPECT_EQ(f.training.stability, "constraint");
+  EXPECT_EQ(f.training.solver, "nlopt:slsqp");
+  EXPECT_EQ(f.training.preprocessing, out.training.preprocessing);
+  EXPECT_NE(f.training.preprocessing.find("trim="), std::string::npos);
+  EXPECT_EQ(f.training.options.at("data"), "demos.csv");
+  EXPECT_EQ(f.training.options.count("preprocess_options"), 1u);
+  EXPECT_DOUBLE_EQ(f.metrics.at("vrmse"), m.mean.vrmse);
+  EXPECT_DOUBLE_EQ(f.metrics.at("direction_error"), m.mean.direction_error);
+  const fs::path dir = fresh_dir("model");
+  const std::string path = (dir / "m.yaml").string();
+  save_model(path, f);
+  const ModelFile g = load_model(path);
+  EXPECT_EQ(g.training.preprocessing, f.training.preprocessing);
+  EXPECT_EQ(g.training.options, f.training.options);
+  EXPECT_EQ(g.metrics.at("frechet"), f.metrics.at("frechet"));
+  EXPECT_EQ(g.model.A[1], f.model.A[1]);
+}
+
+TEST(MetricsTable, HasOneRowPerDemoAndTheOverallRow) {
+  DemoSet demos = shape_demos(SyntheticShape::Line, 2, 50, 2);
+  const TrainOutcome out = train_motion(demos, quick_config(1));
+  ASSERT_NE(out.result.status, TrainStatus::Failed);
+  const std::string md = metrics_markdown(evaluate(out.result.model, out.prepared), out.prepared, "m");
+  EXPECT_NE(md.find("| 0 |"), std::string::npos);
+  EXPECT_NE(md.find("| 1 |"), std::string::npos);
+  EXPECT_NE(md.find("**overall**"), std::string::npos);
+  EXPECT_NE(md.find("Vrmse [m/s]"), std::string::npos);
+}
+
+TEST(RunBench, SplitTrainsOnTheFirstDemosAndTestsOnTheNextOnes) {
+  const fs::path dir = fresh_dir("split");
+  write_csv((dir / "alpha.csv").string(), shape_demos(SyntheticShape::Angle, 3, 70, 1));
+  write_csv((dir / "beta.csv").string(), shape_demos(SyntheticShape::CShape, 3, 70, 2));
+  write_csv((dir / "gamma.csv").string(), shape_demos(SyntheticShape::Line, 2, 70, 3));  // too few demos
+  BenchOptions o;
+  o.dataset = BenchDataset::Csv;
+  o.data_dir = dir.string();
+  o.protocol = parse_protocol("split:2/1");
+  o.train = quick_config(2);
+  int calls = 0;
+  const BenchReport rep = run_bench(o, [&](int, int n, const BenchRow&) {
+    ++calls;
+    EXPECT_EQ(n, 3);
+  });
+  EXPECT_EQ(calls, 3);
+  ASSERT_EQ(rep.rows.size(), 3u);
+  EXPECT_EQ(rep.rows[0].motion, "alpha");
+  for (int i = 0; i < 2; ++i) {
+    const BenchRow& r = rep.rows[static_cast<std::size_t>(i)];
+    ASSERT_TRUE(r.ok) << r.motion << ": " << r.status;
+    EXPECT_EQ(r.n_train, 2);
+    EXPECT_EQ(r.n_test, 1);
+    EXPECT_EQ(r.k, 2);
+    EXPECT_EQ(r.solver, "nlopt:slsqp");
+    EXPECT_LT(r.stability_margin, 0.0);
+    EXPECT_EQ(r.train.points, 140);  // two demos of 70
+    EXPECT_EQ(r.test.points, 70);
+    EXPECT_NE(r.train.vrmse, r.test.vrmse);
+  }
+  EXPECT_FALSE(rep.rows[2].ok);
+  EXPECT_EQ(rep.rows[2].status.rfind("skipped", 0), 0u) << rep.rows[2].status;
+
+  // the test figures are evaluate() on the third demo, prepared like the training ones
+  {
+    DemoSet all = read_csv((dir / "alpha.csv").string());
+    DemoSet train = all, test = all;
+    train.demos.resize(2);
+    test.demos.erase(test.demos.begin(), test.demos.begin() + 2);
+    const TrainOutcome out = train_motion(train, o.train);
+    const MetricsReport m = evaluate(out.result.model, prepare_like_training(test, o.train, out.result.model.target));
+    EXPECT_DOUBLE_EQ(rep.rows[0].test.vrmse, m.mean.vrmse);
+    EXPECT_DOUBLE_EQ(rep.rows[0].test.direction_error, m.mean.direction_error);
+    EXPECT_DOUBLE_EQ(rep.rows[0].test.frechet, m.mean.frechet);
+  }
+
+  const std::string md = bench_markdown(rep);
+  EXPECT_NE(md.find("protocol split:2/1"), std::string::npos);
+  EXPECT_NE(md.find("the first 2 demos of each motion train the model, the next 1 evaluate it"), std::string::npos);
+  EXPECT_NE(md.find("Vrmse train | Vrmse test"), std::string::npos);
+  EXPECT_NE(md.find("| alpha |"), std::string::npos);
+  EXPECT_NE(md.find("| gamma |"), std::string::npos);
+  EXPECT_NE(md.find("**overall (mean of 2)**"), std::string::npos);
+  EXPECT_NE(md.find("Preprocessing: velocities by forward differences"), std::string::npos);
+  const std::string csv = bench_csv(rep);
+  EXPECT_EQ(csv.rfind("# ", 0), 0u);
+  EXPECT_EQ(count_lines_starting_with_letter(csv), 5);  // header, 3 motions, overall
+  EXPECT_NE(csv.find("\nalpha,m,2,2,1,"), std::string::npos) << csv;
+}
+
+TEST(RunBench, AllEvaluatesOnTheTrainingDemosAndReportsBadFilesInTheRow) {
+  const fs::path dir = fresh_dir("all");
+  write_csv((dir / "line.csv").string(), shape_demos(SyntheticShape::Line, 2, 60, 1));
+  {
+    std::ofstream f(dir / "broken.csv");
+    f << "demo,t,x,y\n0,0,1,1\n0,0.1,1,oops\n0,0.2,0,0\n";
+  }
+  BenchOptions o;
+  o.data_dir = dir.string();
+  o.train = quick_config(1);
+  const BenchReport rep = run_bench(o);
+  ASSERT_EQ(rep.rows.size(), 2u);
+  EXPECT_EQ(rep.rows[0].motion, "broken");
+  EXPECT_FALSE(rep.rows[0].ok);
+  EXPECT_NE(rep.rows[0].status.find("broken.csv"), std::string::npos) << rep.rows[0].status;
+  ASSERT_TRUE(rep.rows[1].ok) << rep.rows[1].status;
+  EXPECT_EQ(rep.rows[1].n_test, rep.rows[1].n_train);
+  EXPECT_DOUBLE_EQ(rep.rows[1].train.vrmse, rep.rows[1].test.vrmse);
+  const std::string md = bench_markdown(rep);
+  EXPECT_EQ(md.find("Vrmse test"), std::string::npos);
+  EXPECT_NE(md.find("all demos of each motion train the model"), std::string::npos);
+  // a missing motion is an error naming it
+  o.shapes = {"nosuch"};
+  EXPECT_THROW(bench_motions(o), Error);
+}
