@@ -33,7 +33,7 @@ Stats from_line(const std::string& text);   ///< parses the last RESULT line of 
 struct PingOptions {
   int domain = 225;
   size_t samples = 10000;
-  size_t warmup = 500;
+  size_t warmup = 1000;
   std::chrono::milliseconds reply_timeout{200};   ///< a ping without a reply after this is counted lost
   std::chrono::milliseconds match_timeout{15000}; ///< discovery bound
 };
