@@ -32,7 +32,7 @@ endforeach()
 gtest_discover_tests(integration_tests
   TEST_FILTER "Netns*"
   DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS "integration;netns" RESOURCE_LOCK netns TIMEOUT 150)
+  PROPERTIES LABELS integration RESOURCE_LOCK netns TIMEOUT 150)
 gtest_discover_tests(integration_tests
   TEST_FILTER "*-Netns*"
   DISCOVERY_TIMEOUT 60

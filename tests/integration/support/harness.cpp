@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -187,6 +188,9 @@ Child::Child(const std::vector<std::string>& argv, const std::string& log_file,
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
     setpgid(0, 0);
+    // If the test process dies (crash, ctest timeout) the child is told to stop (the launcher then
+    // stops its containers): nothing keeps running after the test.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
     const int fd = open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd >= 0) {
       dup2(fd, 1);
