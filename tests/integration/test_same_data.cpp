@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <optional>
 
 using namespace pbd::itest;
 
@@ -109,11 +110,11 @@ protected:
     SameData::SetUp();
   }
 
-  void run_two_machines(int domain, const std::string& discovery) {
+  void run_two_machines(int domain, const std::string& discovery, std::optional<bool> multicast_link = std::nullopt) {
     // 10.201.<S>.1 and .2, inside namespaces made here. Unicast mode gets a link without multicast, so
     // that nothing but unicast discovery can make it work. (Server mode needs a multicast-capable link
     // today: see tests/integration/README.md.)
-    NetnsPair net(domain - 180 + 10, discovery != "unicast");
+    NetnsPair net(domain - 180 + 10, multicast_link.value_or(discovery != "unicast"));
     ASSERT_TRUE(net.ok()) << net.error();
     const std::string report = *dir_ / "report.yaml";
     auto vars = same_data_vars(domain, params_, report);
@@ -135,5 +136,8 @@ protected:
 TEST_F(NetnsSameData, TwoMachinesMulticastDiscovery) { run_two_machines(183, "multicast"); }
 TEST_F(NetnsSameData, TwoMachinesUnicastOnly) { run_two_machines(184, "unicast"); }
 TEST_F(NetnsSameData, TwoMachinesDiscoveryServer) { run_two_machines(185, "server"); }
+// Known failure (reported to the runtime owners): in server mode over a link WITHOUT multicast nothing
+// arrives (received 0), while unicast mode on the same link works. Run it with --gtest_also_run_disabled_tests.
+TEST_F(NetnsSameData, DISABLED_TwoMachinesDiscoveryServerWithoutMulticastLink) { run_two_machines(186, "server", false); }
 
 }  // namespace
