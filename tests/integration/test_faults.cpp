@@ -42,8 +42,8 @@ bool alive(pid_t pid) { return pid > 0 && kill(pid, 0) == 0; }
 // and neither of them was restarted.
 TEST_F(Faults, KilledProcessIsRestartedWhileOthersKeepExchanging) {
   SameDataParams p;
-  p.count = 400;     // 4 s at 100 Hz: the kill falls inside the stream
-  p.rate_hz = 100;
+  p.count = 200;     // 4 s at 50 Hz (repairable within keep-last 10): the kill falls inside the stream
+  p.rate_hz = 50;
   const std::string report = *dir_ / "report.yaml";
   const std::string file = make_composition(*dir_, "restart.yaml.in", "restart.yaml", same_data_vars(190, p, report));
   Child launcher = launch(file, "", *dir_ / "launch.log");
