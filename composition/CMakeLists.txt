@@ -1,7 +1,13 @@
 # The component runtime: component API, registry and plugins, process host (pbd_runtime), plus the
 # composition loader/validator/launcher sources other parts add to composition/src/.
 file(GLOB PBD_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(pbd_runtime SHARED ${PBD_RUNTIME_SOURCES})
+# The embedded default composition (`pbd launch` without a file) is config/compositions/demo.yaml itself.
+set(PBD_DEMO_COMPOSITION ${PROJECT_SOURCE_DIR}/config/compositions/demo.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PBD_DEMO_COMPOSITION})
+file(READ ${PBD_DEMO_COMPOSITION} PBD_DEMO_TEXT)
+set(PBD_DEMO_NAME demo)
+configure_file(src/composition_demo.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/composition_demo.cpp @ONLY)
+add_library(pbd_runtime SHARED ${PBD_RUNTIME_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/generated/composition_demo.cpp)
 add_library(pbd::runtime ALIAS pbd_runtime)
 set_target_properties(pbd_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME pbd_runtime)
 target_include_directories(pbd_runtime PUBLIC

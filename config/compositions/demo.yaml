@@ -1,5 +1,5 @@
-# The embedded default composition of `pbd launch` (compiled into the binary: composition/src/composition_demo.cpp
-# must hold the same text; a test checks it). An example source feeding an example sink in another process.
+# The embedded default composition of `pbd launch` (compiled into the binary at configure time, so this file
+# is the one source). An example source feeding an example sink in another process.
 name: demo
 dds:
   domain: 0

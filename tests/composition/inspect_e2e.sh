@@ -15,11 +15,7 @@ grep -Eq '^system/status +pbd::msg::ComponentStatus' <<<"$topics" || fail "pbd t
 echo_out="$(timeout 30 "$pbd" echo example/samples --domain 152 --count 2 --wait 10)" || fail "pbd echo exited with $?"
 echo "$echo_out"
 [[ "$(grep -c '^--- example/samples #' <<<"$echo_out")" == 2 ]] || fail "pbd echo: expected 2 samples"
-if grep -q "no IDL decoder in this build" <<<"$echo_out"; then
-  echo "inspect_e2e: NOTE: pbd is built without pbd::idl_introspect: samples shown as raw bytes"
-else
-  grep -Eq 'source: "source"' <<<"$echo_out" || fail "pbd echo: samples not decoded (no source: \"source\" field)"
-fi
+grep -Eq 'source: "source"' <<<"$echo_out" || fail "pbd echo: samples not decoded (no source: \"source\" field)"
 status="$("$pbd" status --composition "$comp" --wait 3)" || fail "pbd status exited with $?"
 echo "$status"
 grep -Eq 'producer +[0-9]+ +source +active' <<<"$status" || fail "pbd status: source not active"

@@ -204,5 +204,5 @@ TEST_F(Loader, UnreadableFileIsAConfigError) {
 
 TEST(EmbeddedDefault, MatchesDemoYaml) {
   EXPECT_EQ(std::string(default_composition_text()), read(std::string(PBD_SOURCE_DIR) + "/config/compositions/demo.yaml"))
-      << "composition/src/composition_demo.cpp must hold the text of config/compositions/demo.yaml";
+      << "the embedded default must be generated from config/compositions/demo.yaml";
 }

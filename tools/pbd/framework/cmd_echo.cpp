@@ -4,10 +4,7 @@
 
 #include <pbd/idl/idl_text.hpp>
 
-#if __has_include(<pbd/idl/introspect.hpp>)
 #include <pbd/idl/introspect.hpp>
-#define PBD_ECHO_DECODES 1
-#endif
 
 #include <atomic>
 #include <csignal>
@@ -27,7 +24,6 @@ const pbd::cli::Command cmd{"echo", "print the samples of a topic as readable te
                             "    --hex      also print the raw CDR bytes",
                             &run};
 
-#ifdef PBD_ECHO_DECODES
 /// Decodes with the IDL text of the contract; one parsed library per type.
 std::string decode(const std::string& type, const std::vector<uint8_t>& bytes) {
   static std::map<std::string, std::unique_ptr<pbd::idl::TypeLibrary>> libs;
@@ -41,7 +37,6 @@ std::string decode(const std::string& type, const std::vector<uint8_t>& bytes) {
   pbd::idl::TextOptions t;
   return pbd::idl::decode_to_text(lib->at(type), bytes.data(), bytes.size(), t);
 }
-#endif
 
 int run(const pbd::cli::Args& all) {
   pbd::inspect::Target target;
@@ -71,9 +66,7 @@ int run(const pbd::cli::Args& all) {
     }
   }
   if (o.topic.empty()) return pbd::cli::usage_error(cmd, "TOPIC is required");
-#ifdef PBD_ECHO_DECODES
   o.decoder = &decode;
-#endif
   std::signal(SIGINT, on_stop);
   std::signal(SIGTERM, on_stop);
   return pbd::inspect::echo(target, o, std::cout, g_stop);
