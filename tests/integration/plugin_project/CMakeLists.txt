@@ -12,8 +12,6 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
-# pbd::runtime's link interface names Threads::Threads, which pbddsConfig.cmake does not look for itself.
-find_package(Threads REQUIRED)
 find_package(pbdds CONFIG REQUIRED)
 
 add_library(itest_plugin_source MODULE plugin_source.cpp)
