@@ -17,14 +17,7 @@ int run(const pbd::cli::Args& all) {
   int rc = 0;
   if (!pbd::cli::fw::target_options(cmd, all, target, args, rc)) return rc;
   double wait = 2.0;
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--wait") {
-      auto v = pbd::cli::fw::value(cmd, args, i, rc);
-      if (!v || !pbd::cli::fw::seconds(cmd, "--wait", *v, wait, rc)) return rc;
-    } else {
-      return pbd::cli::usage_error(cmd, "unknown argument " + args[i]);
-    }
-  }
+  if (!pbd::cli::fw::wait_only(cmd, args, wait, rc)) return rc;
   const auto topics = pbd::inspect::discover_topics(target, wait);
   std::cout << "# " << topics.size() << " topic" << (topics.size() == 1 ? "" : "s") << " on " << target.describe()
             << " (listened " << wait << " s)\n";
