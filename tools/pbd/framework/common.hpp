@@ -49,20 +49,6 @@ inline std::optional<Composition> load(const std::string& file, std::ostream& er
   return std::nullopt;
 }
 
-/// Parses the arguments of a listening inspection command (topics, status): `[--wait S]` only.
-inline bool wait_only(const Command& c, const Args& args, double& wait, int& rc) {
-  for (size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--wait") {
-      auto v = value(c, args, i, rc);
-      if (!v || !seconds(c, "--wait", *v, wait, rc)) return false;
-    } else {
-      rc = usage_error(c, "unknown argument " + args[i]);
-      return false;
-    }
-  }
-  return true;
-}
-
 }  // namespace pbd::cli::fw
 
 #include <pbd/inspect.hpp>
