@@ -88,6 +88,7 @@ struct SedsProblem::Impl {
     Eigen::MatrixXd Sx, Sx_inv;  // d×d position covariance and its inverse
     Eigen::MatrixXd Sig;   // D×D covariance used in the cost (joint or position)
     Eigen::VectorXd m;     // D mean used in the cost
+    Eigen::MatrixXd Prec;  // D×D inverse of Sig (filled by evaluate)
   };
 
   int d = 0, K = 0, D = 0, T = 0;
@@ -102,17 +103,60 @@ struct SedsProblem::Impl {
   Eigen::VectorXd target;
   double scale = 1.0;
   std::string units, frame;
-  // Workspace.
+  // Workspace. The cost pass is written as two GEMMs over precomputed data features
+  // Φ = [1; z; z_i z_j (i ≤ j, column-major lower)] (nf×T, one column per point, built once):
+  //   log π_k N(z; m_k, Σ_k) = Θ_k · φ(z)   (Θ: K×nf, from the per-component quantities, once per evaluation)
+  //   Σ_t w_kt φ(z_t) = (Φ wᵀ)_k            (count, first and second moments of any weights w)
+  // so every per-point operation is a vectorised array expression or a blocked matrix product, with no
+  // allocation (all buffers are sized in the constructor) and no per-component pass over the data.
   std::vector<Comp> comps;
   Eigen::MatrixXd P, Q, P0;
+  int nf = 0;
+  Eigen::MatrixXd Phi;         // nf×T features of Z
+  Eigen::MatrixXd Theta;       // K×nf
+  Eigen::MatrixXd Mom;         // nf×K moments
   Eigen::MatrixXd logw, resp;  // K×T
   Eigen::RowVectorXd colmax, colsum, cbar;
-  Eigen::MatrixXd Zc, Y, W;    // D×T
-  std::vector<Eigen::MatrixXd> AX;  // K of d×T (Mse)
+  Eigen::MatrixXd AS, AXall;   // (K·d)×d stacked A_k, (K·d)×T their products with X (Mse)
+  Eigen::MatrixXd EX, GA;      // d²×T products e_i x_j, d²×K their weighted sums (Mse)
   Eigen::MatrixXd F, E;        // d×T
   Eigen::MatrixXd coef;        // K×T
-  Eigen::MatrixXd Linv;        // D×D
-  Eigen::VectorXd Lm;          // D
+  Eigen::MatrixXd IdD, S2, Pm_tmp;  // D×D
+  Eigen::VectorXd s1, Pmu;     // D
+  Eigen::LLT<Eigen::MatrixXd> llt;
+
+  static void make_features(const Eigen::MatrixXd& Zin, Eigen::MatrixXd& out) {
+    const int Dz = static_cast<int>(Zin.rows());
+    out.resize(1 + Dz + tri(Dz), Zin.cols());
+    out.row(0).setOnes();
+    out.middleRows(1, Dz) = Zin;
+    int r = 1 + Dz;
+    for (int j = 0; j < Dz; ++j)
+      for (int i = j; i < Dz; ++i) out.row(r++) = Zin.row(i).cwiseProduct(Zin.row(j));
+  }
+  // Row k of Θ for log(π N(z; m, Prec⁻¹)) = c − ½ mᵀ Prec m + (Prec m)ᵀ z − ½ Σ_i Prec_ii z_i² − Σ_{i<j} Prec_ij z_i z_j.
+  void theta_row(int k, const Eigen::VectorXd& m, const Eigen::MatrixXd& Prec, double c) {
+    Pmu.noalias() = Prec * m;
+    Theta(k, 0) = c - 0.5 * m.dot(Pmu);
+    for (int i = 0; i < D; ++i) Theta(k, 1 + i) = Pmu[i];
+    int r = 1 + D;
+    for (int j = 0; j < D; ++j)
+      for (int i = j; i < D; ++i) Theta(k, r++) = i == j ? -0.5 * Prec(i, i) : -Prec(i, j);
+  }
+  // From moments (count n, Σ w z, Σ w z zᵀ in Mom.col(k)) to centred ones about m: s1 = Σ w (z − m),
+  // S2 = Σ w (z − m)(z − m)ᵀ. Returns n.
+  double centred_moments(int k, const Eigen::VectorXd& m) {
+    const double nk = Mom(0, k);
+    int r = 1 + D;
+    for (int j = 0; j < D; ++j)
+      for (int i = j; i < D; ++i) { S2(i, j) = Mom(r, k); S2(j, i) = Mom(r, k); ++r; }
+    s1 = Mom.col(k).segment(1, D);
+    S2.noalias() -= s1 * m.transpose();
+    S2.noalias() -= m * s1.transpose();
+    S2.noalias() += nk * (m * m.transpose());
+    s1 -= nk * m;
+    return nk;
+  }
 
   void layout() {
     nc = 1 + d;
@@ -248,24 +292,19 @@ struct SedsProblem::Impl {
 
   double evaluate(const Eigen::VectorXd& th, Eigen::VectorXd* grad) {
     decode(th, comps, P);
-    const Eigen::MatrixXd IdD = Eigen::MatrixXd::Identity(D, D);
-    // Log-weights a_kt = log π_k + log N(z_t; m_k, Σ_k).
+    // Θ from the per-component quantities: log-weights a_kt = log π_k + log N(z_t; m_k, Σ_k) = (Θ Φ)_kt.
     for (int k = 0; k < K; ++k) {
-      const Comp& c = comps[k];
-      Eigen::LLT<Eigen::MatrixXd> llt(c.Sig);
+      Comp& c = comps[k];
+      llt.compute(c.Sig);
       if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
       const Eigen::MatrixXd& Lc = llt.matrixLLT();
       double logdet = 0;
       for (int i = 0; i < D; ++i) logdet += 2.0 * std::log(Lc(i, i));
-      // y_t = L^{-1}(z_t − m) = L^{-1} z_t − L^{-1} m: one small GEMM, no D×T temporary.
-      Linv.setIdentity(D, D);
-      llt.matrixL().solveInPlace(Linv);
-      Lm.noalias() = Linv * c.m;
-      Y.noalias() = Linv * Z;
-      Y.colwise() -= Lm;
-      logw.row(k) = (-0.5) * Y.colwise().squaredNorm();
-      logw.row(k).array() += c.log_prior - 0.5 * logdet - 0.5 * D * kLog2Pi;
+      c.Prec = IdD;
+      llt.solveInPlace(c.Prec);
+      theta_row(k, c.m, c.Prec, c.log_prior - 0.5 * logdet - 0.5 * D * kLog2Pi);
     }
+    logw.noalias() = Theta * Phi;
     colmax = logw.colwise().maxCoeff();
     resp = logw;
     resp.rowwise() -= colmax;
@@ -274,25 +313,22 @@ struct SedsProblem::Impl {
     const double invT = 1.0 / T;
     if (obj == Objective::Likelihood) {
       const double J = -(colmax.sum() + colsum.array().log().sum()) * invT;  // log-sum-exp per point
+      if (!std::isfinite(J)) return std::numeric_limits<double>::infinity();
       if (!grad) return J;
       grad->setZero(n);
       resp.array().rowwise() /= colsum.array();  // responsibilities γ_kt
+      Mom.noalias() = Phi * resp.transpose();     // Σ_t γ_kt φ(z_t), all k at once
       Eigen::VectorXd g_m(D);
-      Eigen::MatrixXd G(D, D), Sk(D, D), Sinv(D, D);
+      Eigen::MatrixXd G(D, D);
       const Eigen::MatrixXd gA0 = Eigen::MatrixXd::Zero(d, d);
       for (int k = 0; k < K; ++k) {
         const Comp& c = comps[k];
-        const double nk = resp.row(k).sum();
+        const double nk = centred_moments(k, c.m);
         double* out = grad->data() + k * nc;
         out[0] = std::exp(c.log_prior) - nk * invT;
-        Sinv = c.Sig.llt().solve(IdD);
-        Zc = Z.colwise() - c.m;
-        W = Zc.array().rowwise() * resp.row(k).array();
-        g_m.noalias() = W.rowwise().sum();
-        g_m = (-invT) * (Sinv * g_m);
-        Sk.noalias() = W * Zc.transpose();
-        G.noalias() = Sinv * Sk * Sinv;
-        G -= nk * Sinv;
+        g_m.noalias() = (-invT) * (c.Prec * s1);
+        G.noalias() = c.Prec * S2 * c.Prec;
+        G -= nk * c.Prec;
         G *= -0.5 * invT;
         backprop(c, g_m, G, gA0, out);
       }
@@ -300,33 +336,34 @@ struct SedsProblem::Impl {
     }
     // MSE: h = softmax(a); f_t = Σ_k h_kt A_k x_t.
     resp.array().rowwise() /= colsum.array();
+    for (int k = 0; k < K; ++k) AS.middleRows(k * d, d) = comps[k].A;
+    AXall.noalias() = AS * X;
     F.setZero();
-    for (int k = 0; k < K; ++k) {
-      AX[k].noalias() = comps[k].A * X;
-      F.array() += AX[k].array().rowwise() * resp.row(k).array();
-    }
+    for (int k = 0; k < K; ++k) F.array() += AXall.middleRows(k * d, d).array().rowwise() * resp.row(k).array();
     E = F - V;
     const double J = 0.5 * invT * E.squaredNorm();
+    if (!std::isfinite(J)) return std::numeric_limits<double>::infinity();
     if (!grad) return J;
     grad->setZero(n);
-    for (int k = 0; k < K; ++k) coef.row(k) = (E.array() * AX[k].array()).colwise().sum() * invT;
+    for (int k = 0; k < K; ++k)
+      coef.row(k) = (E.array() * AXall.middleRows(k * d, d).array()).colwise().sum() * invT;
     cbar = (coef.array() * resp.array()).colwise().sum();
     coef = (coef.rowwise() - cbar).cwiseProduct(resp);  // β_kt = ∂J/∂a_kt
+    for (int j = 0; j < d; ++j)
+      for (int i = 0; i < d; ++i) EX.row(i + d * j) = E.row(i).cwiseProduct(X.row(j));
+    GA.noalias() = EX * resp.transpose();    // Σ_t h_kt e_t x_tᵀ, all k
+    Mom.noalias() = Phi * coef.transpose();  // Σ_t β_kt φ(x_t), all k
     Eigen::VectorXd g_m(d);
-    Eigen::MatrixXd G(d, d), Sk(d, d), gA(d, d);
+    Eigen::MatrixXd G(d, d), gA(d, d);
     for (int k = 0; k < K; ++k) {
       const Comp& c = comps[k];
       double* out = grad->data() + k * nc;
-      const double bk = coef.row(k).sum();
+      const double bk = centred_moments(k, c.mu);
       out[0] = bk;
-      W = E.array().rowwise() * resp.row(k).array();
-      gA.noalias() = invT * (W * X.transpose());
-      Zc = X.colwise() - c.mu;
-      W = Zc.array().rowwise() * coef.row(k).array();
-      g_m.noalias() = c.Sx_inv * W.rowwise().sum();
-      Sk.noalias() = W * Zc.transpose();
-      G.noalias() = c.Sx_inv * Sk * c.Sx_inv;
-      G -= bk * c.Sx_inv;
+      gA = invT * Eigen::Map<const Eigen::MatrixXd>(GA.col(k).data(), d, d);
+      g_m.noalias() = c.Prec * s1;
+      G.noalias() = c.Prec * S2 * c.Prec;
+      G -= bk * c.Prec;
       G *= 0.5;
       backprop(c, g_m, G, gA, out);
     }
@@ -411,9 +448,15 @@ SedsProblem::SedsProblem(const TrainingSet& data, Objective objective, Stability
   }
   I.target = data.target; I.scale = data.scale; I.units = data.units; I.frame = data.frame;
   I.logw.resize(k, T); I.resp.resize(k, T); I.coef.resize(k, T);
-  I.Zc.resize(I.D, T); I.Y.resize(I.D, T); I.W.resize(I.D, T);
+  Impl::make_features(I.Z, I.Phi);
+  I.nf = static_cast<int>(I.Phi.rows());
+  I.Theta.resize(k, I.nf); I.Mom.resize(I.nf, k);
+  I.IdD = Eigen::MatrixXd::Identity(I.D, I.D); I.S2.resize(I.D, I.D); I.s1.resize(I.D); I.Pmu.resize(I.D);
+  I.llt = Eigen::LLT<Eigen::MatrixXd>(I.D);
   I.F.resize(d, T); I.E.resize(d, T);
-  if (objective == Objective::Mse) I.AX.assign(k, Eigen::MatrixXd(d, T));
+  if (objective == Objective::Mse) {
+    I.AS.resize(k * d, d); I.AXall.resize(k * d, T); I.EX.resize(d * d, T); I.GA.resize(d * d, k);
+  }
 }
 SedsProblem::~SedsProblem() = default;
 SedsProblem::SedsProblem(SedsProblem&&) noexcept = default;
