@@ -64,6 +64,21 @@ const MachineSpec& machine_of(const Composition& c, const std::string& machine, 
   return *m;
 }
 
+/// Metatraffic and user traffic only on this machine's address, unicast, no multicast locators: a
+/// unicast-only link (no MULTICAST flag, no multicast route) then carries everything. Without it Fast DDS
+/// announces locators of every interface (and multicast ones), which the peer may not be able to reach.
+void pin_unicast_locators(dds::DomainParticipantQos& qos, const MachineSpec& me) {
+  auto& builtin = qos.wire_protocol().builtin;
+  const std::string what = "machine `" + me.name + "`";
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.push_back(udp_locator(me.address, 0, what));
+  builtin.avoid_builtin_multicast = true;
+  qos.wire_protocol().default_unicast_locator_list.clear();
+  qos.wire_protocol().default_unicast_locator_list.push_back(udp_locator(me.address, 0, what));
+  qos.wire_protocol().default_multicast_locator_list.clear();
+}
+
 }  // namespace
 
 dds::DomainParticipantQos make_participant_qos(const Composition& composition, const std::string& machine,
@@ -107,13 +122,7 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
           builtin.initialPeersList.push_back(udp_locator(m.address, base + 2 * id, "machine `" + m.name + "`"));
         }
       }
-      builtin.metatrafficMulticastLocatorList.clear();
-      builtin.metatrafficUnicastLocatorList.clear();
-      builtin.metatrafficUnicastLocatorList.push_back(udp_locator(me.address, 0, "machine `" + me.name + "`"));
-      builtin.avoid_builtin_multicast = true;
-      qos.wire_protocol().default_unicast_locator_list.clear();
-      qos.wire_protocol().default_unicast_locator_list.push_back(udp_locator(me.address, 0, "machine `" + me.name + "`"));
-      qos.wire_protocol().default_multicast_locator_list.clear();
+      pin_unicast_locators(qos, me);
       break;
     }
     case DiscoveryMode::Server: {
@@ -138,6 +147,12 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
       remote.metatrafficUnicastLocatorList.push_back(udp_locator(
           server->address, static_cast<uint32_t>(composition.dds.server_port), "server machine `" + server->name + "`"));
       disc.m_DiscoveryServers.push_back(remote);
+      // A client reaches the server by unicast; it must also be reachable by unicast itself (the server
+      // and the other clients send to the locators it announces): pin them to this machine's address
+      // as in unicast mode. A tool without a machine (machine not in `machines:`) keeps the defaults.
+      if (const MachineSpec* me = composition.machine(machine)) {
+        pin_unicast_locators(qos, *me);
+      }
       break;
     }
   }
