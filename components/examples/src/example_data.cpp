@@ -2,6 +2,7 @@
 #include <pbd/examples/example_data.hpp>
 
 #include <cstdio>
+#include <cstring>
 
 namespace pbd::examples {
 
@@ -69,6 +70,61 @@ std::string check_example_sample(const pbd::msg::ExampleSample& s, uint64_t seed
     }
   }
   return {};
+}
+
+namespace {
+
+constexpr uint64_t kFnvOffset = 0xcbf29ce484222325ull;
+constexpr uint64_t kFnvPrime = 0x100000001b3ull;
+
+inline uint64_t fnv_u64(uint64_t h, uint64_t v) {
+  for (int b = 0; b < 8; ++b) {
+    h ^= (v >> (8 * b)) & 0xffu;
+    h *= kFnvPrime;
+  }
+  return h;
+}
+
+inline uint64_t finalise(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+uint64_t example_sample_digest(const pbd::msg::ExampleSample& s) {
+  uint64_t h = fnv_u64(kFnvOffset, s.seq());
+  h = fnv_u64(h, static_cast<uint64_t>(s.values().size()));
+  for (double v : s.values()) {
+    uint64_t bits = 0;
+    static_assert(sizeof bits == sizeof v, "IEEE-754 double expected");
+    std::memcpy(&bits, &v, sizeof bits);
+    h = fnv_u64(h, bits);
+  }
+  const auto& p = s.payload();
+  h = fnv_u64(h, static_cast<uint64_t>(p.size()));
+  for (uint8_t byte : p) {
+    h ^= byte;
+    h *= kFnvPrime;
+  }
+  return finalise(h);
+}
+
+uint64_t expected_example_digest(uint64_t seed, uint64_t count, size_t payload_bytes) {
+  pbd::msg::ExampleSample s;
+  ExampleDigest d;
+  for (uint64_t seq = 0; seq < count; ++seq) {
+    fill_example_sample(s, "", seed, seq, payload_bytes, 0);
+    d.add(s);
+  }
+  return d.value();
+}
+
+std::string digest_hex(uint64_t digest) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "0x%016llx", static_cast<unsigned long long>(digest));
+  return buf;
 }
 
 }  // namespace pbd::examples

@@ -1,5 +1,6 @@
 // pbd examples — example_sink.
 #include <pbd/examples/example_data.hpp>
+#include <pbd/examples/example_qos.hpp>
 #include <pbd/examples/example_sink.hpp>
 
 #include <cstdio>
@@ -14,7 +15,7 @@ void ExampleSink::declare(pbd::Declare<ExampleSink>& d) {
       .param("expected_source", &Params::expected_source, "accept only this `source` key (empty: any)")
       .param("seed", &Params::seed, "1", 0.0, std::nullopt, "seed the source uses")
       .param("report", &Params::report, "YAML summary file, written when complete and at shutdown (empty: none)")
-      .read("in", &ExampleSink::in_, "example/samples", pbd::QosSpec::event(), "the samples to check");
+      .read("in", &ExampleSink::in_, "example/samples", example_stream_qos(), "the samples to check");
 }
 
 void ExampleSink::on_configure() {
@@ -31,6 +32,8 @@ void ExampleSink::on_sample(const pbd::msg::ExampleSample& s) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ++sum_.received;
+    digest_.add(s);
+    sum_.digest = digest_.value();
     std::string bad;
     if (!params().expected_source.empty() && s.source() != params().expected_source) {
       bad = "seq " + std::to_string(s.seq()) + ": source `" + s.source() + "`, expected `" +
@@ -85,7 +88,7 @@ ExampleSinkSummary ExampleSink::summary() const {
 std::string ExampleSink::describe(const ExampleSinkSummary& s) const {
   return "received " + std::to_string(s.received) + ", ok " + std::to_string(s.ok) + ", bad " +
          std::to_string(s.bad) + ", missing " + std::to_string(s.missing) + ", duplicates " +
-         std::to_string(s.duplicates) + ", extra " + std::to_string(s.extra) +
+         std::to_string(s.duplicates) + ", extra " + std::to_string(s.extra) + ", digest " + digest_hex(s.digest) +
          (s.first_bad.empty() ? std::string() : " (first bad: " + s.first_bad + ")");
 }
 
@@ -130,7 +133,9 @@ void ExampleSink::write_report(const ExampleSinkSummary& s) {
       << "duplicates: " << s.duplicates << "\n"
       << "extra: " << s.extra << "\n"
       << "complete: " << (s.complete ? "true" : "false") << "\n"
-      << "first_bad: " << quote(s.first_bad) << "\n";
+      << "first_bad: " << quote(s.first_bad) << "\n"
+      << "# order-independent digest of every sample received (seq, values, payload; see example_data.hpp)\n"
+      << "digest: \"" << digest_hex(s.digest) << "\"\n";
     if (!f) {
       log().error("cannot write report `" + tmp + "`");
       return;

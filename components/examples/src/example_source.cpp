@@ -1,5 +1,6 @@
 // pbd examples — example_source.
 #include <pbd/examples/example_data.hpp>
+#include <pbd/examples/example_qos.hpp>
 #include <pbd/examples/example_source.hpp>
 
 #include <cmath>
@@ -14,8 +15,9 @@ void ExampleSource::declare(pbd::Declare<ExampleSource>& d) {
       .param("seed", &Params::seed, "1", 0.0, std::nullopt, "seed of the deterministic content")
       .param("source", &Params::source, "value of the `source` key (empty: the component name)")
       .param("wait_for_readers", &Params::wait_for_readers, "1", 0.0, 1000.0,
-             "send only once this many readers are matched")
-      .write("out", &ExampleSource::out_, "example/samples", pbd::QosSpec::event(), "the samples");
+             "send only once this many readers are matched (the stream is reliable keep-all: a matched "
+             "reader gets every sample from the first on)")
+      .write("out", &ExampleSource::out_, "example/samples", example_stream_qos(), "the samples");
 }
 
 void ExampleSource::on_configure() {
@@ -34,7 +36,10 @@ void ExampleSource::on_deactivate() {
   timer_ = 0;
 }
 
-void ExampleSource::on_shutdown() { log().info("sent " + std::to_string(seq_) + " samples"); }
+void ExampleSource::on_shutdown() {
+  log().info("sent " + std::to_string(seq_) + " samples, digest " + digest_hex(digest_.value()) +
+             (write_errors_ ? ", " + std::to_string(write_errors_) + " writes failed (retried)" : std::string()));
+}
 
 void ExampleSource::tick() {
   if (done_) {
@@ -45,14 +50,21 @@ void ExampleSource::tick() {
   }
   fill_example_sample(sample_, source_, static_cast<uint64_t>(params().seed), seq_,
                       static_cast<size_t>(params().payload_bytes), clock().now_ns());
-  if (out_.write(sample_) == pbd::WriteResult::Ok) {
+  // Start condition: the writer has matched the reader(s). The reader side may match the writer a little
+  // later (discovery is not symmetric); the keep-all reliable stream keeps every sample until each
+  // matched reader has acknowledged it, so those first samples are repaired, not lost.
+  const pbd::WriteResult r = out_.write(sample_);
+  if (r == pbd::WriteResult::Ok) {
+    digest_.add(sample_);
     ++seq_;
     sent_.store(seq_);
+  } else if (r == pbd::WriteResult::Error) {
+    ++write_errors_;   // not sent (history full for 100 ms): the same seq is written again next tick
   }
   if (params().count > 0 && seq_ >= static_cast<uint64_t>(params().count)) {
     done_ = true;
     ctx().cancel(timer_);
-    log().info("sent all " + std::to_string(seq_) + " samples");
+    log().info("sent all " + std::to_string(seq_) + " samples, digest " + digest_hex(digest_.value()));
   }
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <pbd/component.hpp>
+#include <pbd/examples/example_data.hpp>
 #include <pbd/msg/Example.h>
 
 #include <atomic>
@@ -27,6 +28,7 @@ struct ExampleSinkSummary {
   uint64_t missing = 0;           ///< expected seqs not seen (expected_count - ok)
   bool complete = false;          ///< every expected seq seen
   std::string first_bad;          ///< description of the first bad sample
+  uint64_t digest = 0;            ///< ExampleDigest of EVERY sample received (duplicates, bad, extra too)
 };
 
 class ExampleSink : public pbd::ComponentWith<ExampleSinkParams> {
@@ -45,6 +47,7 @@ private:
   pbd::Input<pbd::msg::ExampleSample> in_;
   mutable std::mutex mutex_;     // guards the counters for summary() from other threads
   ExampleSinkSummary sum_;
+  ExampleDigest digest_;
   std::vector<uint8_t> seen_;
   bool reported_ = false;
 };

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <pbd/component.hpp>
+#include <pbd/examples/example_data.hpp>
 #include <pbd/msg/Example.h>
 
 #include <atomic>
@@ -26,6 +27,7 @@ public:
   void on_shutdown() override;
 
   uint64_t sent() const { return sent_.load(); }   ///< samples written so far
+  uint64_t digest() const { return digest_.value(); }   ///< ExampleDigest of the samples written (executor thread)
   int matched() const { return out_.matched(); }    ///< readers matched by the output
 
 private:
@@ -37,6 +39,8 @@ private:
   std::atomic<uint64_t> sent_{0};
   pbd::TimerId timer_ = 0;
   bool done_ = false;
+  ExampleDigest digest_;          // of every sample written (Ok)
+  uint64_t write_errors_ = 0;
 };
 
 }  // namespace pbd::examples
