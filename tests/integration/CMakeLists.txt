@@ -1,6 +1,6 @@
 # Integration tests: compositions run through the real `pbd` program (one process, several processes,
 # two network namespaces, an out-of-tree plugin) and fault tests (kill/restart, late joiner, failure exit).
-# One GoogleTest executable; the tests drive `pbd` as child processes and need no link to the runtime.
+# One GoogleTest executable; the tests drive `pbd` as child processes (they link only pbd::examples_data).
 # Domains 180..229 (tests/README.md). Namespace tests need root and are serialised (RESOURCE_LOCK netns).
 if(NOT PBD_WITH_FRAMEWORK)
   return()
@@ -12,7 +12,9 @@ add_executable(integration_tests
   test_same_data.cpp
   test_faults.cpp)
 target_include_directories(integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(integration_tests PRIVATE GTest::gtest GTest::gtest_main yaml-cpp Threads::Threads pbd::warnings)
+# pbd::examples_data: the expected digest of the example stream (same formula as example_source).
+target_link_libraries(integration_tests PRIVATE pbd::examples_data GTest::gtest GTest::gtest_main yaml-cpp Threads::Threads
+                      pbd::warnings)
 target_compile_definitions(integration_tests PRIVATE
   PBD_ITEST_PBD_CLI="$<TARGET_FILE:pbd>"
   PBD_ITEST_BUILD_DIR="${CMAKE_BINARY_DIR}"
@@ -20,9 +22,9 @@ target_compile_definitions(integration_tests PRIVATE
   PBD_ITEST_CMAKE="${CMAKE_COMMAND}"
   PBD_ITEST_CXX="${CMAKE_CXX_COMPILER}"
   PBD_ITEST_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
-# The tests run `pbd` (and the plugin project links the exported runtime): build them first.
+# The tests run `pbd` (and the plugin project links the exported runtime and example data): build them first.
 add_dependencies(integration_tests pbd)
-foreach(_t pbd_runtime pbd_idl)
+foreach(_t pbd_runtime pbd_idl pbd_examples_data)
   if(TARGET ${_t})
     add_dependencies(integration_tests ${_t})
   endif()

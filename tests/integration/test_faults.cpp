@@ -32,6 +32,7 @@ protected:
     return pid;
   }
 
+  DomainLease domain_;   // this run's own DDS domain (and topics: TOPIC), never shared with another run
   std::unique_ptr<TempDir> dir_;
 };
 
@@ -42,10 +43,10 @@ bool alive(pid_t pid) { return pid > 0 && kill(pid, 0) == 0; }
 // and neither of them was restarted.
 TEST_F(Faults, KilledProcessIsRestartedWhileOthersKeepExchanging) {
   SameDataParams p;
-  p.count = 200;     // 4 s at 50 Hz (repairable within keep-last 10): the kill falls inside the stream
-  p.rate_hz = 50;
+  p.count = 1000;    // 5 s at 200 Hz: the kill falls inside the stream
+  p.rate_hz = 200;
   const std::string report = *dir_ / "report.yaml";
-  const std::string file = make_composition(*dir_, "restart.yaml.in", "restart.yaml", same_data_vars(190, p, report));
+  const std::string file = make_composition(*dir_, "restart.yaml.in", "restart.yaml", same_data_vars(domain_.id(), p, report));
   Child launcher = launch(file, "", *dir_ / "launch.log");
 
   const pid_t producer = container_pid(launcher, "producer");
@@ -90,7 +91,7 @@ TEST_F(Faults, LateJoinerOfTransientLocalTopicGetsLastSample) {
   const std::string report_all = *dir_ / "report_all.yaml";
   const std::string report_last = *dir_ / "report_last.yaml";
   const std::map<std::string, std::string> vars = {
-      {"DOMAIN", "191"}, {"SEED", "7"}, {"COUNT", std::to_string(count)}, {"COUNT_MINUS_1", std::to_string(count - 1)},
+      {"DOMAIN", std::to_string(domain_.id())}, {"TOPIC", "itest/" + unique_tag()}, {"SEED", "7"}, {"COUNT", std::to_string(count)}, {"COUNT_MINUS_1", std::to_string(count - 1)},
       {"RATE", "50"}, {"QOS_FILE", source_dir() + "/templates/latched.xml"},
       {"REPORT_ALL", report_all}, {"REPORT_LAST", report_last}};
   const std::string file = make_composition(*dir_, "late_joiner.yaml.in", "late_joiner.yaml", vars);
@@ -114,9 +115,11 @@ TEST_F(Faults, LateJoinerOfTransientLocalTopicGetsLastSample) {
   EXPECT_EQ(late.stop(10000ms), std::optional<int>(0)) << tail(late.log());   // writes sink_last's report
   const SinkReport last = load_report(report_last);
   ASSERT_TRUE(last.loaded) << last.error << "\n" << tail(late.log());
-  // The last sample (seq count-1) arrived. (With writer history 1 it should be the only one; once in ~10
-  // loaded runs earlier seqs arrived too (ok 2, see README), so that is not asserted.)
-  EXPECT_GE(last.received, 1) << last.text;
+  // Exactly the last sample (seq count-1), the only one a keep-last-1 writer keeps (one instance: the
+  // `source` key). (Earlier seqs seen once came from another test run on the same domain and topic;
+  // every run now has its own domain lease and topic.)
+  EXPECT_EQ(last.received, 1) << last.text;
+  EXPECT_EQ(last.ok, 0) << last.text;
   EXPECT_EQ(last.extra, 1) << "the last sample, seq " << count - 1 << ", did not reach the late joiner\n" << last.text;
   EXPECT_EQ(last.duplicates, 0) << last.text;
   EXPECT_EQ(last.bad, 0) << last.first_bad;
@@ -128,7 +131,7 @@ TEST_F(Faults, LateJoinerOfTransientLocalTopicGetsLastSample) {
 TEST_F(Faults, LaunchExitsNonZeroWhenProcessFailsForGood) {
   SameDataParams p;
   const std::string file = make_composition(*dir_, "never_restart.yaml.in", "never_restart.yaml",
-                                            same_data_vars(193, p, ""));
+                                            same_data_vars(domain_.id(), p, ""));
   Child launcher = launch(file, "", *dir_ / "launch.log");
   const pid_t doomed = container_pid(launcher, "doomed");
   const pid_t steady = container_pid(launcher, "steady");

@@ -2,7 +2,9 @@
 // count, deployed (a) in one process, (b) in two processes, (c) on two "machines" (network namespaces
 // joined by a veth pair: multicast, unicast-only, discovery server), (d) with the source replaced by a
 // plugin built outside the main tree. In every case example_sink's report must be identical and clean:
-// every expected seq received once with the content (seed, seq) defines, nothing bad/missing/extra.
+// every expected seq received once with the content (seed, seq) defines, nothing bad/missing/extra, and
+// the same order-independent content digest, which is the digest of the deterministic formula and the
+// one the source side logged. Each run leases its own DDS domain and topic (DomainLease, TOPIC).
 #include "composition_run.hpp"
 
 #include <gtest/gtest.h>
@@ -14,7 +16,7 @@ using namespace pbd::itest;
 
 namespace {
 
-constexpr auto kCompleteTimeout = 30000ms;   // discovery + 150 samples at 50 Hz, generous on a loaded VM
+constexpr auto kCompleteTimeout = 30000ms;   // discovery + 400 samples at 200 Hz, generous on a loaded VM
 constexpr auto kStopGrace = 10000ms;
 
 class SameData : public ::testing::Test {
@@ -42,8 +44,16 @@ protected:
     EXPECT_EQ(final_report.data_signature(), expected_signature(params_)) << final_report.text << "\n" << logs;
     EXPECT_EQ(final_report.received, params_.count) << final_report.text;
     EXPECT_EQ(final_report.bad, 0) << "first bad: " << final_report.first_bad;
+    // The source side's digest of what it wrote (example_source / the plugin log it when done).
+    std::string source_digest;
+    for (Child* c : launchers) {
+      if (source_digest.empty()) source_digest = logged_source_digest(c->log());
+    }
+    ASSERT_FALSE(source_digest.empty()) << "no source digest in the launcher logs\n" << logs;
+    EXPECT_EQ(final_report.digest, source_digest) << final_report.text;
   }
 
+  DomainLease domain_;
   SameDataParams params_;
   std::unique_ptr<TempDir> dir_;
 };
@@ -51,14 +61,14 @@ protected:
 TEST_F(SameData, OneProcess) {
   const std::string report = *dir_ / "report.yaml";
   const std::string file = make_composition(*dir_, "one_process.yaml.in", "one_process.yaml",
-                                            same_data_vars(180, params_, report));
+                                            same_data_vars(domain_.id(), params_, report));
   Child launcher = launch(file, "", *dir_ / "launch.log");
   expect_same_data({&launcher}, report);
 }
 
 TEST_F(SameData, SeparateProcesses) {
   const std::string report = *dir_ / "report.yaml";
-  auto vars = same_data_vars(181, params_, report);
+  auto vars = same_data_vars(domain_.id(), params_, report);
   vars["SOURCE_TYPE"] = "example_source";
   vars["PLUGINS"] = "";
   const std::string file = make_composition(*dir_, "two_processes.yaml.in", "two_processes.yaml", vars);
@@ -90,7 +100,7 @@ TEST_F(SameData, PluginSourceBuiltOutOfTree) {
   ASSERT_TRUE(file_exists(plugin)) << plugin << "\n" << tail(read_file(build_log));
 
   const std::string report = *dir_ / "report.yaml";
-  auto vars = same_data_vars(182, params_, report);
+  auto vars = same_data_vars(domain_.id(), params_, report);
   vars["SOURCE_TYPE"] = "itest_plugin_source";
   vars["PLUGINS"] = "plugins: [ \"" + plugin + "\" ]";
   const std::string file = make_composition(*dir_, "two_processes.yaml.in", "plugin.yaml", vars);
@@ -110,11 +120,11 @@ protected:
     SameData::SetUp();
   }
 
-  void run_two_machines(int domain, const std::string& discovery, std::optional<bool> multicast_link = std::nullopt) {
+  void run_two_machines(const std::string& discovery, std::optional<bool> multicast_link = std::nullopt) {
     // 10.201.<S>.1 and .2, inside namespaces made here. Unicast mode gets a link without multicast, so
-    // that nothing but unicast discovery can make it work. (Server mode needs a multicast-capable link
-    // today: see tests/integration/README.md.)
-    NetnsPair net(domain - 180 + 10, multicast_link.value_or(discovery != "unicast"));
+    // that nothing but unicast discovery can make it work; server mode runs on both kinds of link.
+    const int domain = domain_.id();
+    NetnsPair net(domain - DomainLease::kFirst + 10, multicast_link.value_or(discovery != "unicast"));
     ASSERT_TRUE(net.ok()) << net.error();
     const std::string report = *dir_ / "report.yaml";
     auto vars = same_data_vars(domain, params_, report);
@@ -133,11 +143,11 @@ protected:
   }
 };
 
-TEST_F(NetnsSameData, TwoMachinesMulticastDiscovery) { run_two_machines(183, "multicast"); }
-TEST_F(NetnsSameData, TwoMachinesUnicastOnly) { run_two_machines(184, "unicast"); }
-TEST_F(NetnsSameData, TwoMachinesDiscoveryServer) { run_two_machines(185, "server"); }
-// Known failure (reported to the runtime owners): in server mode over a link WITHOUT multicast nothing
-// arrives (received 0), while unicast mode on the same link works. Run it with --gtest_also_run_disabled_tests.
-TEST_F(NetnsSameData, DISABLED_TwoMachinesDiscoveryServerWithoutMulticastLink) { run_two_machines(186, "server", false); }
+TEST_F(NetnsSameData, TwoMachinesMulticastDiscovery) { run_two_machines("multicast"); }
+TEST_F(NetnsSameData, TwoMachinesUnicastOnly) { run_two_machines("unicast"); }
+TEST_F(NetnsSameData, TwoMachinesDiscoveryServer) { run_two_machines("server"); }
+// Server mode over a link WITHOUT multicast: the clients announce only unicast locators on their
+// machine's address (make_participant_qos pins them, as in unicast mode).
+TEST_F(NetnsSameData, TwoMachinesDiscoveryServerWithoutMulticastLink) { run_two_machines("server", false); }
 
 }  // namespace

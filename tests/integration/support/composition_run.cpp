@@ -1,6 +1,8 @@
 // pbd integration tests — compositions from templates, `pbd launch` children, example_sink reports.
 #include "composition_run.hpp"
 
+#include <pbd/examples/example_data.hpp>
+
 #include <yaml-cpp/yaml.h>
 
 #include <sstream>
@@ -11,7 +13,7 @@ namespace pbd::itest {
 std::string SinkReport::data_signature() const {
   std::ostringstream s;
   s << "expected_count=" << expected_count << " seed=" << seed << " ok=" << ok << " bad=" << bad << " missing=" << missing
-    << " duplicates=" << duplicates << " extra=" << extra << " complete=" << (complete ? "true" : "false");
+    << " duplicates=" << duplicates << " extra=" << extra << " complete=" << (complete ? "true" : "false") << " digest=" << digest;
   return s.str();
 }
 
@@ -35,6 +37,7 @@ SinkReport load_report(const std::string& path) {
     r.extra = num("extra");
     r.complete = n["complete"] && n["complete"].as<bool>();
     r.first_bad = n["first_bad"] ? n["first_bad"].as<std::string>() : "";
+    r.digest = n["digest"] ? n["digest"].as<std::string>() : "";
     r.loaded = true;
   } catch (const std::exception& e) {
     r.error = std::string("report ") + path + " does not parse: " + e.what();
@@ -47,7 +50,8 @@ std::map<std::string, std::string> same_data_vars(int domain, const SameDataPara
   rate << p.rate_hz;
   return {{"DOMAIN", std::to_string(domain)},       {"SEED", std::to_string(p.seed)},
           {"COUNT", std::to_string(p.count)},       {"RATE", rate.str()},
-          {"PAYLOAD", std::to_string(p.payload_bytes)}, {"REPORT", report}};
+          {"PAYLOAD", std::to_string(p.payload_bytes)}, {"REPORT", report},
+          {"TOPIC", "itest/" + unique_tag() + "/samples"}};
 }
 
 std::string make_composition(const TempDir& dir, const std::string& template_name, const std::string& out_name,
@@ -89,7 +93,18 @@ std::string expected_signature(const SameDataParams& p) {
   r.duplicates = 0;
   r.extra = 0;
   r.complete = true;
+  r.digest = pbd::examples::digest_hex(pbd::examples::expected_example_digest(
+      static_cast<uint64_t>(p.seed), static_cast<uint64_t>(p.count), static_cast<size_t>(p.payload_bytes)));
   return r.data_signature();
+}
+
+std::string logged_source_digest(const std::string& log) {
+  const std::string key = "samples, digest ";
+  const size_t sent = log.find("sent all ");
+  if (sent == std::string::npos) return "";
+  const size_t at = log.find(key, sent);
+  if (at == std::string::npos) return "";
+  return log.substr(at + key.size(), 18);
 }
 
 std::string tail(const std::string& text, size_t lines) {

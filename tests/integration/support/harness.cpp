@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -94,6 +95,58 @@ bool poll_until(std::chrono::milliseconds timeout, const std::function<bool()>& 
 }
 
 bool is_root() { return geteuid() == 0; }
+
+// ---------------------------------------------------------------------------------------------------
+// DomainLease
+
+static const char* kDomainDir = "/tmp/pbd-itest-domains";
+
+// inherit: the children keep the lock too (not O_CLOEXEC), so a process that outlived its test keeps its
+// domain leased and no later run joins it.
+static int lock_file(const std::string& path, bool wait, bool inherit) {
+  const int fd = open(path.c_str(), O_RDWR | O_CREAT | (inherit ? 0 : O_CLOEXEC), 0666);
+  if (fd < 0) return -1;
+  if (flock(fd, LOCK_EX | (wait ? 0 : LOCK_NB)) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+DomainLease::DomainLease() {
+  mkdir(kDomainDir, 0777);
+  constexpr int n = kLast - kFirst + 1;
+  int start = 0;
+  {  // the rotating start, under its own lock (bounded: flock waits only for another lease's few syscalls)
+    const std::string counter = std::string(kDomainDir) + "/next";
+    const int cfd = lock_file(counter + ".lock", true, false);
+    const std::string text = read_file(counter);
+    start = text.empty() ? static_cast<int>(getpid() % n) : static_cast<int>(std::strtol(text.c_str(), nullptr, 10) % n);
+    if (start < 0) start = 0;
+    write_file(counter, std::to_string((start + 1) % n));
+    if (cfd >= 0) close(cfd);
+  }
+  for (int i = 0; i < n; ++i) {
+    const int d = kFirst + (start + i) % n;
+    const int fd = lock_file(std::string(kDomainDir) + "/" + std::to_string(d) + ".lock", false, true);
+    if (fd >= 0) {
+      domain_ = d;
+      fd_ = fd;
+      return;
+    }
+  }
+  throw std::runtime_error("DomainLease: every DDS domain " + std::to_string(kFirst) + ".." + std::to_string(kLast) +
+                           " is leased by other test runs");
+}
+
+DomainLease::~DomainLease() {
+  if (fd_ >= 0) close(fd_);   // releases the flock
+}
+
+std::string unique_tag() {
+  static std::atomic<int> counter{0};
+  return std::to_string(getpid()) + "_" + std::to_string(counter++);
+}
 
 // ---------------------------------------------------------------------------------------------------
 // TempDir

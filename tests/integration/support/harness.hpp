@@ -46,6 +46,31 @@ void shm_clean();
 bool is_root();
 
 // ---------------------------------------------------------------------------------------------------
+// DDS domain leases. Several test runs may share this host (other build trees, `ctest --repeat`, -j2):
+// a fixed domain per test mixes their traffic (a second writer of the same content looks like
+// duplicates to a sink). A lease holds a host-wide exclusive flock on /tmp/pbd-itest-domains/D.lock for
+// one domain D of 180..219 (tests/README.md); successive leases rotate through the range (a counter file
+// under the same lock directory), so a repetition never reuses the domain of the run just before it.
+
+class DomainLease {
+public:
+  DomainLease();                      ///< throws std::runtime_error when every domain is leased
+  ~DomainLease();
+  DomainLease(const DomainLease&) = delete;
+  DomainLease& operator=(const DomainLease&) = delete;
+  int id() const { return domain_; }
+  static constexpr int kFirst = 180, kLast = 219;
+
+private:
+  int domain_ = -1;
+  int fd_ = -1;
+};
+
+/// A name unique on this host for this test run ("<pid>_<n>"): topics carry it, so that even a run on the
+/// same domain could never feed another run's sinks.
+std::string unique_tag();
+
+// ---------------------------------------------------------------------------------------------------
 // Temporary folder, removed at destruction (kept when PBD_ITEST_KEEP=1, for debugging)
 
 class TempDir {
