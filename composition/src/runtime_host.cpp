@@ -3,6 +3,7 @@
 
 #include <pbd/msg/System.h>
 #include <pbd/msg/SystemPubSubTypes.h>
+#include <pbd/msg/type_list.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -77,6 +78,63 @@ dds::DataReaderQos reader_qos(const QosSpec& q) {
   return r;
 }
 
+/// TopicTraits<T>::schema_version by DDS type name, for every topic type of this build (0: unknown).
+uint16_t schema_version_of(const std::string& type_name) {
+#define PBD_DETAIL_VERSION(Name)                                                      \
+  if (type_name == TopicTraits<pbd::msg::Name>::type_name) {                          \
+    return TopicTraits<pbd::msg::Name>::schema_version;                               \
+  }
+  PBD_IDL_FOR_EACH_TOPIC_TYPE(PBD_DETAIL_VERSION)
+#undef PBD_DETAIL_VERSION
+  return 0;
+}
+
+/// The registered type of every port: the generated TopicDataType, except that serialize() stamps the
+/// type's schema_version into the CDR bytes when the sample says 0 (idl/README.md: writers set it; the
+/// generated constructor leaves 0). Done on the serialized payload, never on the caller's sample: it
+/// stays const, nothing is copied or allocated. Every topic type's first member is `unsigned short
+/// schema_version` (checked by the IDL scanner), i.e. payload bytes 4..5 after the encapsulation header
+/// (bytes 0..1: 0x0000 big-endian CDR, 0x0001 little-endian). Fast DDS serializes every sample, also for
+/// readers in the same process, so every reader sees the stamped version.
+class VersionStampingType : public dds::TopicDataType {
+public:
+  VersionStampingType(dds::TopicDataType* inner, uint16_t version) : inner_(inner), version_(version) {
+    setName(inner_->getName());
+    m_typeSize = inner_->m_typeSize;
+    m_isGetKeyDefined = inner_->m_isGetKeyDefined;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    if (!inner_->serialize(data, payload)) {
+      return false;
+    }
+    if (version_ != 0 && payload->length >= 6 && payload->data[0] == 0 && payload->data[1] <= 1 &&
+        payload->data[4] == 0 && payload->data[5] == 0) {
+      const bool little = payload->data[1] == 1;
+      payload->data[4] = static_cast<uint8_t>(little ? version_ & 0xff : version_ >> 8);
+      payload->data[5] = static_cast<uint8_t>(little ? version_ >> 8 : version_ & 0xff);
+    }
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    return inner_->deserialize(payload, data);
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return inner_->getSerializedSizeProvider(data);
+  }
+  void* createData() override { return inner_->createData(); }
+  void deleteData(void* data) override { inner_->deleteData(data); }
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* ihandle, bool force_md5 = false) override {
+    return inner_->getKey(data, ihandle, force_md5);
+  }
+  bool is_bounded() const override { return inner_->is_bounded(); }
+  bool is_plain() const override { return inner_->is_plain(); }
+  bool construct_sample(void* memory) const override { return inner_->construct_sample(memory); }
+
+private:
+  std::unique_ptr<dds::TopicDataType> inner_;
+  uint16_t version_;
+};
+
 std::string host_name() {
   char buf[256] = {0};
   if (::gethostname(buf, sizeof buf - 1) != 0) {
@@ -131,7 +189,8 @@ struct ProcessHost::Impl {
       return it->second;
     }
     if (!types.count(port.type_name)) {
-      dds::TypeSupport ts(static_cast<dds::TopicDataType*>(b.make_type_support()));
+      dds::TypeSupport ts(new VersionStampingType(static_cast<dds::TopicDataType*>(b.make_type_support()),
+                                                  schema_version_of(port.type_name)));
       ts->auto_fill_type_information(false);
       ts->auto_fill_type_object(false);
       if (ts.register_type(participant) != ReturnCode_t::RETCODE_OK) {

@@ -38,6 +38,7 @@ void TestProbe::on_configure() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       seqs_.push_back(s.seq());
+      versions_.push_back(s.schema_version());
       threads_.push_back(std::this_thread::get_id());
     }
     leave();
@@ -102,6 +103,10 @@ std::vector<uint64_t> TestProbe::seqs() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return seqs_;
 }
+std::vector<uint16_t> TestProbe::versions() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return versions_;
+}
 std::vector<uint64_t> TestProbe::latched_seqs() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return latched_;
@@ -122,6 +127,15 @@ WriteResult TestTalker::say(uint64_t seq) {
   std::lock_guard<std::mutex> lock(mutex_);
   buf_.seq(seq);
   return out_.write(buf_);
+}
+
+WriteResult TestTalker::say_with_version(uint64_t seq, uint16_t version) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  buf_.seq(seq);
+  buf_.schema_version(version);
+  const WriteResult r = out_.write(buf_);
+  buf_.schema_version(0);
+  return r;
 }
 
 WriteResult TestTalker::latch(uint64_t seq) {

@@ -41,6 +41,7 @@ public:
   std::function<void()> block();
 
   std::vector<uint64_t> seqs() const;
+  std::vector<uint16_t> versions() const;                 ///< schema_version of every sample on `in`
   std::vector<uint64_t> latched_seqs() const;
   std::vector<std::thread::id> threads() const;
   int overlaps() const { return overlaps_.load(); }
@@ -58,6 +59,7 @@ private:
   msg::ExampleSample buf_;
   mutable std::mutex mutex_;
   std::vector<uint64_t> seqs_, latched_;
+  std::vector<uint16_t> versions_;
   std::vector<std::thread::id> threads_;
   std::atomic<int> inside_{0}, overlaps_{0}, ticks_{0};
 };
@@ -68,6 +70,7 @@ public:
   static void declare(Declare<TestTalker>& d);
   WriteResult say(uint64_t seq);
   WriteResult latch(uint64_t seq);
+  WriteResult say_with_version(uint64_t seq, uint16_t version);   ///< `out` with this schema_version
 
 private:
   Output<msg::ExampleSample> out_;

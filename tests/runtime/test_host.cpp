@@ -113,6 +113,25 @@ TEST(Lifecycle, WritesAndInputsAreRefusedUnlessActive) {
   EXPECT_EQ(find_status(st, "talker")->writes_refused, 2u);
 }
 
+// idl/README.md: writers set schema_version. The runtime stamps TopicTraits<T>::schema_version into the
+// serialized sample when the sample says 0 (the caller's sample is const and stays untouched); an
+// explicit version is kept as written.
+TEST(Host, WriterStampsSchemaVersionWhenTheSampleSaysZero) {
+  auto comp = make_composition(131, {make_process("p", {make_instance("test_talker", "talker"),
+                                                        make_instance("test_probe", "probe")})});
+  ProcessHost host(comp, "p", quiet_options());
+  auto* talker = dynamic_cast<TestTalker*>(host.component("talker"));
+  auto* probe = dynamic_cast<TestProbe*>(host.component("probe"));
+  ASSERT_TRUE(host.start().ok);
+  EXPECT_EQ(talker->say_with_version(1, 0), WriteResult::Ok);
+  EXPECT_EQ(talker->say_with_version(2, 7), WriteResult::Ok);
+  ASSERT_TRUE(wait_until([&] { return probe->versions().size() == 2; }));
+  const auto v = probe->versions();
+  static_assert(TopicTraits<msg::ExampleSample>::schema_version != 0, "the test needs a non-zero version");
+  EXPECT_EQ(v[0], TopicTraits<msg::ExampleSample>::schema_version);
+  EXPECT_EQ(v[1], 7);
+}
+
 TEST(Lifecycle, ActivationIsAllOrNothing) {
   auto comp = make_composition(113, {make_process("p", {make_instance("example_sink", "sink"),
                                                         make_instance("test_probe", "bad", {{"fail_activate", true}}),
