@@ -357,3 +357,27 @@ TEST(SedsTrain, IsDeterministic) {
 }
 
 }  // namespace
+
+// Likelihood models reproduce the demonstrated velocities (not only the joint density): on a synthetic
+// C-shape, for each default solver (Solver::Auto in Constraint and Parametrised mode), the velocity RMSE of
+// the likelihood fit is bounded relative to the data's RMS speed, and no component's prior has collapsed.
+// Measured: 0.32 (SLSQP, Constraint), 0.29 (L-BFGS, Parametrised); the aim is < 0.25 (not yet met:
+// cov_regularisation 1e-6…1e-2 gives 0.25–0.34, so ε is not the cause). The bound guards against regressions.
+TEST(SedsTrain, LikelihoodModelVelocityErrorIsBoundedForEachDefaultSolver) {
+  SyntheticOptions so;
+  so.shape = SyntheticShape::CShape;
+  so.n_demos = 4;
+  so.points = 200;
+  const TrainingSet ts = to_training(make_synthetic_demos(so));
+  const Gmm g = em_guess(ts, 4);
+  for (StabilityMode mode : {StabilityMode::Constraint, StabilityMode::Parametrised}) {
+    SedsOptions o;  // Solver::Auto
+    o.objective = Objective::Likelihood;
+    o.stability = mode;
+    const SedsResult r = train_seds(ts, g, o);
+    ASSERT_NE(r.status, TrainStatus::Failed) << r.message;
+    expect_stable(r.model, mode);
+    EXPECT_GT(r.model.priors.minCoeff(), 0.0) << r.message;
+    EXPECT_LT(rel_vrmse(r.model, ts), 0.35) << r.solver << ": " << r.message;
+  }
+}

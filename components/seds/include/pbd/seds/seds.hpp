@@ -25,7 +25,15 @@
 //
 // Measured (synthetic S-shape, 7 demos × 1000 points, 2-D, K = 6, 500 evaluations, on a shared 2-core machine
 // under load, process CPU time): likelihood SLSQP 0.75 s, Parametrised L-BFGS 0.69 s; MSE SLSQP 0.74 s,
-// L-BFGS 0.82 s; K = 4 likelihood 0.31 s. One cost+gradient pass over 7000 points ≈ 1 ms.
+// L-BFGS 0.82 s; K = 4 likelihood 0.31 s. One cost+gradient pass over 7000 points ≈ 1 ms before the
+// feature-GEMM rewrite (18.7 M instructions per pass averaged over lik/MSE × Constraint/Parametrised, K = 6,
+// callgrind), 9.7 M after.
+// Ipopt is NOT the default (re-measured, same problem, K = 6, under load): Ipopt (limited-memory Hessian)
+// hit its 1000-iteration cap with 3000–8000 evaluations, 9–19 s, and reached worse costs (likelihood
+// J −4.12 vs −4.41 SLSQP; MSE 0.00416 vs 0.00355) than SLSQP (0.6 s / 348 evaluations, 1.4–2 s / 921).
+// Tuning tried (mu_strategy adaptive, limited_memory_max_history 6/20, acceptable_obj_change_tol with
+// acceptable_iter 10, constr_viol_tol δ/4) did not close the gap (best: MSE 6.8 s, J 0.00395; likelihood
+// constraint runs still ended infeasible or at the cap) and adaptive μ broke Likelihood+Lyapunov.
 #pragma once
 
 #include "pbd/seds/gmm.hpp"
