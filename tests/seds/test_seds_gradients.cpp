@@ -60,6 +60,9 @@ struct Case {
   int d;
 };
 
+void check_jacobian(const SedsProblem& p, const Eigen::VectorXd& th, const Eigen::VectorXd& cv,
+                    const Eigen::MatrixXd& J, const char* form, int trial);
+
 class SedsGradient : public ::testing::TestWithParam<Case> {};
 
 TEST_P(SedsGradient, CostMatchesCentralDifferences) {
@@ -110,6 +113,26 @@ TEST_P(SedsGradient, ConstraintJacobianMatchesCentralDifferences) {
     Eigen::MatrixXd J;
     p.constraints(th, cv, &J);
     ASSERT_EQ(cv.size(), p.k());
+    check_jacobian(p, th, cv, J, "eigenvalue", trial);
+  }
+  // The smooth Sylvester form: d scaled leading minors per component, same Jacobian check.
+  SedsProblem pm(ts, c.obj, c.mode, 3, 1e-4, 1e-6, ConstraintForm::Minors);
+  ASSERT_EQ(pm.num_constraints(), 3 * c.d);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd th = random_theta(pm, rng);
+    Eigen::VectorXd cv;
+    Eigen::MatrixXd J;
+    pm.constraints(th, cv, &J);
+    ASSERT_EQ(cv.size(), 3 * c.d);
+    check_jacobian(pm, th, cv, J, "minors", trial);
+    // Sylvester: all scaled minors ≤ 0 ⇔ λ_max(B + δI) ≤ 0 (strictly: < 0 ⇔ < 0).
+    EXPECT_EQ(cv.maxCoeff() < 0, pm.stability_margin(th) + 1e-4 < 0) << "trial " << trial;
+  }
+}
+
+void check_jacobian(const SedsProblem& p, const Eigen::VectorXd& th, const Eigen::VectorXd& cv,
+                    const Eigen::MatrixXd& J, const char* form, int trial) {
+  {
     Eigen::MatrixXd fd(cv.size(), th.size());
     for (int i = 0; i < th.size(); ++i) {
       const double h = 1e-6 * std::max(1.0, std::abs(th[i]));
@@ -121,7 +144,8 @@ TEST_P(SedsGradient, ConstraintJacobianMatchesCentralDifferences) {
       fd.col(i) = (cp - cm) / (2 * h);
     }
     for (int k = 0; k < cv.size(); ++k)
-      EXPECT_LT(rel_err(J.row(k).transpose(), fd.row(k).transpose()), 1e-5) << "constraint " << k << " trial " << trial;
+      EXPECT_LT(rel_err(J.row(k).transpose(), fd.row(k).transpose()), 1e-5)
+          << form << " constraint " << k << " trial " << trial;
   }
 }
 

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -319,6 +320,38 @@ TEST(SedsTrain, CancelledByTheCallbackReturnsAStableModel) {
   EXPECT_EQ(calls, 5);
   EXPECT_TRUE(monotone);
   expect_stable(r.model, o.stability);
+}
+
+// The smooth Sylvester (leading-minor) constraint form: every constrained solver (Ipopt, SLSQP) and both
+// constrained modes give a stable model with a lower cost, judged by the eigenvalue test, not the minors.
+TEST(SedsTrain, MinorsConstraintFormGivesStableModels) {
+  std::vector<Solver> solvers = {Solver::NloptSlsqp};
+#ifdef PBD_WITH_IPOPT
+  solvers.push_back(Solver::Ipopt);
+#endif
+  for (Solver s : solvers)
+    for (Objective obj : {Objective::Likelihood, Objective::Mse})
+      for (StabilityMode mode : {StabilityMode::Constraint, StabilityMode::Lyapunov}) {
+        SedsOptions o;
+        o.solver = s;
+        o.objective = obj;
+        o.stability = mode;
+        o.constraint_form = ConstraintForm::Minors;
+        o.max_iterations = 150;
+        const SedsResult r = train_seds(small_sshape(), small_sshape_gmm(), o);
+        ASSERT_NE(r.status, TrainStatus::Failed) << to_string(s) << ": " << r.message;
+        expect_stable(r.model, mode);
+        const std::string what = std::string(to_string(s)) + " obj " + std::to_string(static_cast<int>(obj)) +
+                                 " mode " + std::to_string(static_cast<int>(mode)) + ": " + r.message;
+        // Known weakness, measured: Ipopt + Minors + Likelihood + Lyapunov on this small set leaves the feasible
+        // set within 10 iterations and its multipliers blow up (dual infeasibility 1e6–1e12), so no iterate
+        // better than the start is feasible; the start (stable) is returned. Everything else must improve.
+        if (s == Solver::Ipopt && obj == Objective::Likelihood && mode == StabilityMode::Lyapunov)
+          EXPECT_LE(r.final_cost, r.initial_cost) << what;
+        else
+          EXPECT_LT(r.final_cost, r.initial_cost) << what;
+        EXPECT_LT(r.stability_margin, -0.5 * o.margin) << what;
+      }
 }
 
 TEST(SedsTrain, IterationLimitIsReported) {

@@ -4,7 +4,9 @@
 
 #include "pbd/seds/seds.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -32,11 +34,12 @@ public:
     return J;
   }
 
-  /// max_k max(0, c_k(x)) (c_k = λ_max + δ); 0 for Parametrised.
+  /// max_k max(0, λ_max(B_k) + δ) — always the eigenvalue measure, whatever constraint form the solver
+  /// sees (ConstraintForm::Minors constraints are scaled minors, not eigenvalues); 0 for Parametrised.
   double violation(const Eigen::VectorXd& x) const {
     if (prob_.num_constraints() == 0) return 0.0;
-    prob_.constraints(x, cbuf_);
-    return std::max(0.0, cbuf_.maxCoeff());
+    const double lam = prob_.stability_margin(x);
+    return std::isfinite(lam) ? std::max(0.0, lam + opt_.margin) : std::numeric_limits<double>::infinity();
   }
   /// A point counts as feasible when max_k c_k ≤ δ/2, i.e. λ_max ≤ −δ/2 < 0 (strictly stable).
   double feasibility_slack() const { return 0.5 * opt_.margin; }
@@ -86,7 +89,6 @@ private:
   const ProgressCallback& cb_;
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd xbuf_, best_;
-  mutable Eigen::VectorXd cbuf_;
   double best_cost_ = std::numeric_limits<double>::infinity();
   double last_cost_ = 0, last_violation_ = 0;
   int evaluations_ = 0, run_evaluations_ = 0, run_eval_limit_ = 0, run_ = 0;

@@ -28,9 +28,12 @@ public:
     const int K = p.k();
     const int tail = p.mode() == StabilityMode::Lyapunov ? p.dim() * (p.dim() + 1) / 2 : 0;
     const int nc = (n_ - tail) / K;
-    for (int k = 0; k < m_; ++k) {
-      for (int j = 0; j < nc; ++j) { rows_.push_back(k); cols_.push_back(k * nc + j); }
-      for (int j = 0; j < tail; ++j) { rows_.push_back(k); cols_.push_back(n_ - tail + j); }
+    // Constraints are k-major: m_/K of them per component (1 for the eigenvalue form, d for the minors).
+    const int per = m_ > 0 ? m_ / K : 1;
+    for (int r = 0; r < m_; ++r) {
+      const int k = r / per;
+      for (int j = 0; j < nc; ++j) { rows_.push_back(r); cols_.push_back(k * nc + j); }
+      for (int j = 0; j < tail; ++j) { rows_.push_back(r); cols_.push_back(n_ - tail + j); }
     }
   }
 
@@ -150,6 +153,13 @@ RunOutcome run_ipopt(Tracker& tracker, const Eigen::VectorXd& x0, int max_iterat
   opts->SetNumericValue("acceptable_tol", std::max(1e3 * o.tolerance, 1e-6));
   opts->SetNumericValue("constr_viol_tol", std::max(o.constraint_tolerance, 1e-12));
   opts->SetStringValue("mu_strategy", "monotone");
+  // The start point is strictly feasible (diagonal negative A_k), so start with a small barrier parameter
+  // rather than the default 0.1: with μ₀ = 0.1 the first hundred iterations stay at μ = 0.1 with 7–10
+  // backtracking steps each and runs ended at the iteration cap far from the optimum or infeasible. The
+  // scalar2 initial L-BFGS scaling gives full steps from the first iterations. Measured, 7×1000-point S
+  // shape, likelihood K = 6: J −2.73 → −4.81 (Eigenvalue form), −3.67 → −4.83 (Minors) at the same cap.
+  opts->SetNumericValue("mu_init", 1e-3);
+  opts->SetStringValue("limited_memory_initialization", "scalar2");
   if (o.time_limit_s > 0) opts->SetNumericValue("max_cpu_time", std::max(1e-3, tracker.remaining_s()));
   RunOutcome out;
   if (app->Initialize() != Ipopt::Solve_Succeeded) {

@@ -94,6 +94,7 @@ struct SedsProblem::Impl {
   int d = 0, K = 0, D = 0, T = 0;
   Objective obj = Objective::Likelihood;
   StabilityMode mode = StabilityMode::Constraint;
+  ConstraintForm form = ConstraintForm::Eigenvalue;
   double margin = 1e-4, eps = 1e-6, epsA = 5e-5;
   // Layout of θ: K blocks of nc values, then the global Lyapunov Q.
   int nc = 0, off_L = 0, off_M = 0, off_S = 0, off_N = 0, off_A = 0, off_Q = 0, n = 0;
@@ -379,8 +380,13 @@ struct SedsProblem::Impl {
     return c.A + c.A.transpose();
   }
 
+  int num_constraints() const {
+    if (mode == StabilityMode::Parametrised) return 0;
+    return form == ConstraintForm::Minors ? K * d : K;
+  }
+
   void constraints(const Eigen::VectorXd& th, Eigen::VectorXd& cval, Eigen::MatrixXd* jac) const {
-    const int m = mode == StabilityMode::Parametrised ? 0 : K;
+    const int m = num_constraints();
     cval.resize(m);
     if (jac) jac->setZero(m, n);
     if (m == 0) return;
@@ -398,33 +404,75 @@ struct SedsProblem::Impl {
       P0m.diagonal().array() += eps;
       tau = P0m.trace();
     }
+    const bool minors = form == ConstraintForm::Minors;
+    const int per = minors ? d : 1;
+    Eigen::MatrixXd GB(d, d);
     for (int k = 0; k < K; ++k) {
       const Comp& c = cs[k];
-      const Eigen::MatrixXd B = stab_matrix(c, Pm);
-      cval[k] = lambda_max(B, jac ? &v : nullptr) + margin;
-      if (!jac) continue;
-      Eigen::VectorXd row = Eigen::VectorXd::Zero(n);
-      Eigen::MatrixXd gA;
-      if (mode == StabilityMode::Lyapunov) {
-        gA = 2.0 * Pm * v * v.transpose();
-        const Eigen::VectorXd Av = c.A * v;
-        const Eigen::MatrixXd gP = 2.0 * v * Av.transpose();
-        Eigen::MatrixXd H = (d / tau) * gP;
-        H.diagonal().array() -= (d / (tau * tau)) * gP.cwiseProduct(P0m).sum();
-        const Eigen::MatrixXd dQ = (H + H.transpose()) * Qm;
-        pack_chol_grad(dQ, Qm, d, row.data() + off_Q);
-      } else {
-        gA = 2.0 * v * v.transpose();
+      Eigen::MatrixXd B = stab_matrix(c, Pm);
+      for (int i = 0; i < per; ++i) {
+        const int r = k * per + i;
+        // GB = ∂c_r/∂B (symmetric d×d).
+        if (!minors) {
+          cval[r] = lambda_max(B, jac ? &v : nullptr) + margin;
+          if (!jac) continue;
+          GB.noalias() = v * v.transpose();
+        } else {
+          // Leading i'×i' block (i' = i + 1) of B + δI: c = −σ det(Bi) / ρ^{i'/2}, ρ = ‖Bi‖²_F/i' + 1,
+          // σ = (−1)^{i'}; ∂c/∂Bi = −(σ/ρ^{i'/2}) (adj(Bi)ᵀ − det(Bi) Bi / ρ).
+          const int ni = i + 1;
+          Eigen::MatrixXd Bi = B.topLeftCorner(ni, ni);
+          Bi.diagonal().array() += margin;
+          const double det = ni == 1 ? Bi(0, 0) : Bi.determinant();
+          const double rho = Bi.squaredNorm() / ni + 1.0;
+          const double sigma = (ni % 2 == 0) ? 1.0 : -1.0;
+          const double sc = std::pow(rho, -0.5 * ni);
+          cval[r] = -sigma * det * sc;
+          if (!jac) continue;
+          Eigen::MatrixXd cof(ni, ni);  // cofactor matrix = adj(Bi)ᵀ, by minors (valid at singular Bi)
+          if (ni == 1) {
+            cof(0, 0) = 1.0;
+          } else {
+            Eigen::MatrixXd sub(ni - 1, ni - 1);
+            for (int a = 0; a < ni; ++a)
+              for (int b = 0; b < ni; ++b) {
+                for (int p = 0, pp = 0; p < ni; ++p) {
+                  if (p == a) continue;
+                  for (int q = 0, qq = 0; q < ni; ++q) {
+                    if (q == b) continue;
+                    sub(pp, qq++) = Bi(p, q);
+                  }
+                  ++pp;
+                }
+                cof(a, b) = ((a + b) % 2 ? -1.0 : 1.0) * (ni == 2 ? sub(0, 0) : sub.determinant());
+              }
+          }
+          GB.setZero();
+          GB.topLeftCorner(ni, ni) = (-sigma * sc) * (cof - (det / rho) * Bi);
+          GB = 0.5 * (GB + GB.transpose());
+        }
+        Eigen::VectorXd row = Eigen::VectorXd::Zero(n);
+        Eigen::MatrixXd gA;
+        if (mode == StabilityMode::Lyapunov) {  // B = AᵀP + PA: ∂/∂A = 2 P GB, ∂/∂P ≅ 2 GB Aᵀ (symmetrised below)
+          gA = 2.0 * Pm * GB;
+          const Eigen::MatrixXd gP = 2.0 * GB * c.A.transpose();
+          Eigen::MatrixXd H = (d / tau) * gP;
+          H.diagonal().array() -= (d / (tau * tau)) * gP.cwiseProduct(P0m).sum();
+          const Eigen::MatrixXd dQ = (H + H.transpose()) * Qm;
+          pack_chol_grad(dQ, Qm, d, row.data() + off_Q);
+        } else {
+          gA = 2.0 * GB;
+        }
+        backprop(c, g_m0, G0, gA, row.data() + k * nc);
+        row[k * nc] = 0.0;
+        jac->row(r) = row.transpose();
       }
-      backprop(c, g_m0, G0, gA, row.data() + k * nc);
-      row[k * nc] = 0.0;
-      jac->row(k) = row.transpose();
     }
   }
 };
 
 SedsProblem::SedsProblem(const TrainingSet& data, Objective objective, StabilityMode mode, int k, double margin,
-                         double eps)
+                         double eps, ConstraintForm form)
     : impl_(std::make_unique<Impl>()) {
   const int d = data.dim(), T = data.size();
   if (d < 1 || T < 1)
@@ -436,7 +484,7 @@ SedsProblem::SedsProblem(const TrainingSet& data, Objective objective, Stability
   if (k < 1) throw Error("SEDS: number of components K = " + std::to_string(k) + " must be ≥ 1");
   if (!(margin > 0) || !(eps > 0)) throw Error("SEDS: margin and covariance regularisation must be > 0");
   Impl& I = *impl_;
-  I.d = d; I.K = k; I.T = T; I.obj = objective; I.mode = mode; I.margin = margin; I.eps = eps;
+  I.d = d; I.K = k; I.T = T; I.obj = objective; I.mode = mode; I.margin = margin; I.eps = eps; I.form = form;
   I.epsA = 0.5 * margin;
   I.layout();
   I.X = data.x; I.V = data.xd;
@@ -463,7 +511,8 @@ SedsProblem::SedsProblem(SedsProblem&&) noexcept = default;
 SedsProblem& SedsProblem::operator=(SedsProblem&&) noexcept = default;
 
 int SedsProblem::num_parameters() const { return impl_->n; }
-int SedsProblem::num_constraints() const { return impl_->mode == StabilityMode::Parametrised ? 0 : impl_->K; }
+int SedsProblem::num_constraints() const { return impl_->num_constraints(); }
+ConstraintForm SedsProblem::constraint_form() const { return impl_->form; }
 int SedsProblem::k() const { return impl_->K; }
 int SedsProblem::dim() const { return impl_->d; }
 Objective SedsProblem::objective() const { return impl_->obj; }

@@ -85,8 +85,8 @@ void check_options(const SedsOptions& o) {
 }
 
 Solver resolve(Solver s, StabilityMode mode) {
-  // Measured on 7×1000-point 2-D problems (see seds.hpp): SLSQP / L-BFGS reach lower costs in 3–10× less
-  // time than Ipopt's limited-memory interior point, whose first quasi-Newton steps leave the feasible set.
+  // Measured on 7×1000-point 2-D problems (see seds.hpp): SLSQP / L-BFGS reach lower costs in 2–10× less
+  // time than Ipopt's limited-memory interior point, with either constraint form (Eigenvalue or Minors).
   if (s != Solver::Auto) return s;
   return mode == StabilityMode::Parametrised ? Solver::NloptLbfgs : Solver::NloptSlsqp;
 }
@@ -248,7 +248,7 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   if (initial.k() < 1) throw Error("SEDS: initial GMM has no component");
   const Gmm start = o.seds_initialisation ? seds_initial_guess(initial, std::max(1e-3, o.margin)) : initial;
 
-  SedsProblem prob(data, o.objective, o.stability, start.k(), o.margin, o.cov_regularisation);
+  SedsProblem prob(data, o.objective, o.stability, start.k(), o.margin, o.cov_regularisation, o.constraint_form);
   Tracker t(prob, o, progress);
   Eigen::VectorXd x = prob.pack(start);
   SedsResult res;

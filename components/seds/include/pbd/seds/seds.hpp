@@ -28,12 +28,36 @@
 // L-BFGS 0.82 s; K = 4 likelihood 0.31 s. One cost+gradient pass over 7000 points ≈ 1 ms before the
 // feature-GEMM rewrite (18.7 M instructions per pass averaged over lik/MSE × Constraint/Parametrised, K = 6,
 // callgrind), 9.7 M after.
-// Ipopt is NOT the default (re-measured, same problem, K = 6, under load): Ipopt (limited-memory Hessian)
-// hit its 1000-iteration cap with 3000–8000 evaluations, 9–19 s, and reached worse costs (likelihood
-// J −4.12 vs −4.41 SLSQP; MSE 0.00416 vs 0.00355) than SLSQP (0.6 s / 348 evaluations, 1.4–2 s / 921).
-// Tuning tried (mu_strategy adaptive, limited_memory_max_history 6/20, acceptable_obj_change_tol with
-// acceptable_iter 10, constr_viol_tol δ/4) did not close the gap (best: MSE 6.8 s, J 0.00395; likelihood
-// constraint runs still ended infeasible or at the cap) and adaptive μ broke Likelihood+Lyapunov.
+// Stability constraint forms (SedsOptions::constraint_form; Constraint and Lyapunov modes), B_k as above + δI:
+//  * Eigenvalue (default): K constraints λ_max(B_k) ≤ 0 — non-smooth where the top eigenvalue is repeated
+//    (the SEDS initial guess makes every A_k diagonal, often with near-equal entries).
+//  * Minors: K·d smooth constraints by Sylvester's criterion, for i = 1..d on the leading i×i block B_i:
+//    −(−1)^i det(B_i) / (‖B_i‖²_F/i + 1)^{i/2} ≤ 0 (dimensionless, ≈ the product of i eigenvalues over their RMS^i;
+//    the "+1" keeps it smooth and unsaturated near B_i = 0 in normalised units). Exact Jacobian through the
+//    cofactor matrix (valid at singular B_i). Feasibility is always judged by the eigenvalue test.
+// Solver choice, re-measured with the Minors form (7×1000-point synthetic 2-D S/C shapes, preprocess + EM,
+// Constraint mode, wall seconds on a shared 2-core machine running two fits at a time, 1000 Ipopt iterations /
+// NLopt evaluations cap;
+// Ipopt with μ₀ = 1e-3 and scalar2 L-BFGS initialisation, see seds_ipopt.cpp):
+//                       SLSQP (Eigenvalue)            Ipopt (Minors)                   [Ipopt, old options]
+//    S lik K=4          1.05 s  642 ev  J −5.417      5.5 s 1098 ev  J −4.469 (cap)     −1.44, ended infeasible
+//    S lik K=6          0.76 s  378 ev  J −4.406      6.6 s 1070 ev  J −4.834 (cap)     Eigenvalue −2.73, Minors −3.67
+//    S mse K=4          0.44 s  391 ev  J 0.004735    5.3 s 1156 ev  J 0.004734 (cap)
+//    S mse K=6          1.16 s  606 ev  J 0.003551    6.6 s 1198 ev  J 0.003973 (cap)
+//    C lik K=4          0.52 s  387 ev  J −6.512      2.4 s 1090 ev  J −5.323 (cap)
+//    C lik K=6          1.22 s  451 ev  J −7.177      2.9 s 1026 ev  J −6.924 (cap)
+//    C mse K=4          0.52 s  359 ev  J 0.001473    2.7 s 1291 ev  J 0.001478 (cap)
+//    C mse K=6          1.73 s  760 ev  J 0.001402    3.2 s 1232 ev  J 0.001418 (cap)
+// Every Ipopt run ended feasible but at the iteration cap, 2–9× slower than SLSQP, and better than SLSQP only
+// on S lik K=6 (a different local minimum, reached after ≈ 450 iterations ≈ 3 s). The smooth form is not what
+// held Ipopt back: with the same options the Eigenvalue form gave J −4.811 on S lik K=6 (Minors −4.834); the
+// options made the difference (μ₀ = 0.1 kept it 100+ iterations at μ = 0.1 with 7–10 backtracks each). Also tried
+// (S lik K=4, 1000 iterations): L-BFGS history 50 J −5.14 in 10 s; adaptive μ −4.35; no NLP scaling with
+// μ₀ = 1e-4 −4.25; SR1 updates −3.79. SLSQP with Minors: the same costs as with Eigenvalue (−4.406, −5.418,
+// MSE 0.003546) except C lik K=6 −6.512 (another local minimum). So Solver::Auto stays SLSQP and the default
+// form stays Eigenvalue; Ipopt (quasi-Newton only: no dense BFGS in Ipopt 3.11) converges too slowly here.
+// Known weakness: Ipopt + Minors + Likelihood + Lyapunov can lose feasibility in its first iterations and
+// blow up its multipliers on small data sets (the stable start is then returned).
 #pragma once
 
 #include "pbd/seds/gmm.hpp"
@@ -50,7 +74,8 @@ namespace pbd::seds {
 /// Optimisation back end.
 enum class Solver {
   Auto,              ///< NLopt SLSQP (Constraint, Lyapunov) / NLopt L-BFGS (Parametrised): fastest and best
-                     ///< measured; Ipopt (L-BFGS Hessian) was 3–10× slower and often ended infeasible
+                     ///< measured; Ipopt (L-BFGS Hessian), either constraint form, was 2–9× slower and
+                     ///< stopped at its iteration cap, mostly at worse costs (table above)
   Ipopt,             ///< Ipopt interior point, exact gradients, limited-memory (L-BFGS) Hessian
   NloptSlsqp,        ///< NLopt LD_SLSQP (sequential quadratic programming, gradients)
   NloptMma,          ///< NLopt LD_MMA (method of moving asymptotes, gradients)
@@ -59,6 +84,13 @@ enum class Solver {
   NloptLbfgs,        ///< NLopt LD_LBFGS: unconstrained, StabilityMode::Parametrised only
   NloptCobyla,       ///< NLopt LN_COBYLA (derivative free, nonlinear inequality constraints)
   NloptBobyqa        ///< NLopt LN_BOBYQA (derivative free, no nonlinear constraints): Parametrised only
+};
+
+/// How the stability condition B_k ≺ 0 (B_k = A_k + A_kᵀ + δI, Lyapunov: A_kᵀP + PA_k + δI) is handed to a
+/// constrained solver (ignored for StabilityMode::Parametrised).
+enum class ConstraintForm {
+  Eigenvalue,  ///< K constraints λ_max(B_k) ≤ 0: exact, but non-smooth where the top eigenvalue is repeated
+  Minors       ///< K·d smooth constraints (Sylvester): −(−1)^i det(B_{1..i}) / (‖B_{1..i}‖²_F/i + 1)^{i/2} ≤ 0
 };
 
 /// Outcome of a training run. The model in a result is stable whenever status != Failed.
@@ -80,6 +112,7 @@ Solver solver_from_string(const std::string& name);
 struct SedsOptions {
   Objective objective = Objective::Likelihood;    ///< cost to minimise
   StabilityMode stability = StabilityMode::Constraint;  ///< how stability is imposed
+  ConstraintForm constraint_form = ConstraintForm::Eigenvalue;  ///< constraint form for Constraint/Lyapunov
   Solver solver = Solver::Auto;                   ///< back end (see Solver)
   int max_iterations = 1000;   ///< per run; Ipopt iterations; NLopt (no iteration notion): objective evaluations. ≥ 1
   int max_evaluations = 0;     ///< per run, objective evaluations; 0 = automatic (derivative-free: 50·max_iterations)
@@ -139,13 +172,14 @@ class SedsProblem {
 public:
   /// data: normalised training set; margin δ; eps: covariance regularisation ε.
   SedsProblem(const TrainingSet& data, Objective objective, StabilityMode mode, int k,
-              double margin = 1e-4, double eps = 1e-6);
+              double margin = 1e-4, double eps = 1e-6, ConstraintForm form = ConstraintForm::Eigenvalue);
   ~SedsProblem();
   SedsProblem(SedsProblem&&) noexcept;
   SedsProblem& operator=(SedsProblem&&) noexcept;
 
   int num_parameters() const;   ///< size of θ
-  int num_constraints() const;  ///< K for Constraint/Lyapunov, 0 for Parametrised
+  int num_constraints() const;  ///< Constraint/Lyapunov: K (Eigenvalue form) or K·d (Minors, k-major); Parametrised: 0
+  ConstraintForm constraint_form() const;
   int k() const;                ///< number of components
   int dim() const;              ///< d
   Objective objective() const;
@@ -156,7 +190,7 @@ public:
   Eigen::VectorXd pack(const Gmm& joint, const Eigen::MatrixXd& P = {}) const;
   /// Cost J(θ); if grad != nullptr it receives ∂J/∂θ (resized). One pass over the data.
   double evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad = nullptr);
-  /// c_k(θ) ≤ 0 (K values); if jac != nullptr it receives the K×n Jacobian. Nothing for Parametrised.
+  /// c(θ) ≤ 0 (num_constraints() values); if jac != nullptr it receives the m×n Jacobian. Nothing for Parametrised.
   void constraints(const Eigen::VectorXd& theta, Eigen::VectorXd& c, Eigen::MatrixXd* jac = nullptr) const;
   /// max_k λ_max(A_k + A_kᵀ) (Lyapunov: of A_kᵀP + PA_k) at θ — < 0 means globally asymptotically stable.
   double stability_margin(const Eigen::VectorXd& theta) const;
