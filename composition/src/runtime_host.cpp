@@ -447,15 +447,22 @@ void add_failure(StartReport& report, detail::ComponentCore& c, const char* step
   report.failures.push_back("component `" + c.name() + "` (" + c.spec().type + "): " + step + " failed" +
                             (reason.empty() ? std::string() : ": " + reason));
 }
+
+/// A lifecycle request after shutdown is refused with a failure naming the process.
+bool refused_after_shutdown(bool shut_down, const std::string& process, StartReport& report) {
+  if (shut_down) {
+    report.ok = false;
+    report.failures.push_back("process `" + process + "` is shut down");
+  }
+  return shut_down;
+}
 }  // namespace
 
 StartReport ProcessHost::configure_all() {
   Impl& d = *impl_;
   std::lock_guard<std::mutex> lock(d.lifecycle_mutex);
   StartReport report;
-  if (d.shut_down) {
-    report.ok = false;
-    report.failures.push_back("process `" + d.proc->name + "` is shut down");
+  if (refused_after_shutdown(d.shut_down, d.proc->name, report)) {
     return report;
   }
   for (auto& c : d.cores) {
@@ -474,9 +481,7 @@ StartReport ProcessHost::activate_all() {
   Impl& d = *impl_;
   std::lock_guard<std::mutex> lock(d.lifecycle_mutex);
   StartReport report;
-  if (d.shut_down) {
-    report.ok = false;
-    report.failures.push_back("process `" + d.proc->name + "` is shut down");
+  if (refused_after_shutdown(d.shut_down, d.proc->name, report)) {
     return report;
   }
   std::vector<detail::ComponentCore*> activated;
