@@ -185,7 +185,7 @@ std::string metrics_markdown(const MetricsReport& r, const DemoSet& demos, const
   o << "| **overall** | " << r.per_demo.size() << " demos | " << m.points << " | " << num(m.vrmse) << " | " << num(m.direction_error, 3)
     << " | " << num(m.swept_area) << " | " << num(m.dtw) << " | " << num(m.dtw_per_length, 3) << " | " << num(m.frechet) << " | "
     << num(m.final_error) << " | " << conv(m) << " |\n";
-  o << "\nmetrics.hpp definitions (/work/shared/docs/metrics.md): Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) and ė = mean |1 − cos∠(f, ξ̇)| "
+  o << "\ndefinitions of components/seds/include/pbd/seds/metrics.hpp: Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) and ė = mean |1 − cos∠(f, ξ̇)| "
        "pooled over all points (ė skips points at rest); SEA (Euler reproduction from the demo's first point on its own time "
        "grid), DTW (unnormalised), Fréchet and final-point error ‖x̂(T) − target‖: mean per demo. Stability margin "
     << num(r.stability_margin, 3) << ".\n";
@@ -429,7 +429,7 @@ std::string bench_markdown(const BenchReport& rep) {
   const bool split = rep.options.protocol.train > 0;
   o << "# SEDS benchmark: " << to_string(rep.options.dataset) << ", protocol " << protocol_name(rep.options.protocol) << "\n\n"
     << header_text(rep) << "\n\n"
-    << "Metrics (metrics.hpp, /work/shared/docs/metrics.md), in the data's unit: Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) over all points "
+    << "Metrics (components/seds/include/pbd/seds/metrics.hpp), in the data's unit: Vrmse = sqrt(mean ‖f(ξ) − ξ̇‖²) over all points "
        "[unit/s]; ė = mean |1 − cos∠(f, ξ̇)| over all points not at rest; SEA = swept error area per demo (Euler reproduction "
        "from the demo's first point on its own time grid) [unit²]; DTW (unnormalised, Euclidean) [unit] and DTW/length "
        "(divided by the demo's path length); discrete Fréchet [unit]; final = ‖x̂(T) − target‖ [unit]; conv = "
