@@ -3,12 +3,18 @@
 //   static pbd::cli::Command reg{"train", "train a SEDS model from demonstrations", "pbd train DEMOS -o MODEL [...]", &run_train};
 #pragma once
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace pbd::cli {
 
-using Args = std::vector<std::string>;   ///< the arguments after the subcommand name
+using Args = std::vector<std::string>;
+
+/// A bad argument: thrown by a subcommand, printed by `pbd` with the subcommand's usage (exit code 2).
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};   ///< the arguments after the subcommand name
 
 struct Command {
   const char* name;

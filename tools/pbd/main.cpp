@@ -61,6 +61,8 @@ int main(int argc, char** argv) {
     if (name == c->name) {
       try {
         return c->run(args);
+      } catch (const pbd::cli::UsageError& e) {
+        return pbd::cli::usage_error(*c, e.what());
       } catch (const std::exception& e) {
         std::cerr << "pbd " << name << ": " << e.what() << "\n";
         return 1;

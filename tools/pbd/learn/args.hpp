@@ -1,6 +1,8 @@
 // Argument parsing shared by the learning subcommands: positionals, `--name VALUE`, `--name=VALUE`,
-// `-o VALUE`, boolean flags. A bad argument throws UsageError; the subcommand turns it into exit code 2.
+// `-o VALUE`, boolean flags. A bad argument throws UsageError; `pbd` turns it into exit code 2.
 #pragma once
+
+#include "command.hpp"
 
 #include <cstdlib>
 #include <map>
@@ -11,10 +13,8 @@
 
 namespace pbd::cli::learn {
 
-/// An argument error: the subcommand prints it with its usage and exits with 2.
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+/// An argument error (pbd::cli::UsageError): `pbd` prints it with the subcommand's usage and exits with 2.
+using pbd::cli::UsageError;
 
 /// Parsed command line of one subcommand.
 class ParsedArgs {

@@ -10,7 +10,7 @@
 namespace pbd::cli::learn {
 namespace {
 
-int run_bench(const Args& args);
+int bench(const Args& args);
 
 const std::string usage_text = std::string(
     "  pbd bench lasa|csv|lair|helloworld --data DIR [--shapes a,b,..] [--protocol all|split:TRAIN/TEST]\n"
@@ -22,7 +22,7 @@ const std::string usage_text = std::string(
     training_usage();
 
 const Command reg{"bench", "benchmark SEDS over a folder of motions (LASA .mat, CSV, LAIR, HelloWorld)", usage_text.c_str(),
-                  &run_bench};
+                  &bench};
 
 int bench(const Args& args) {
   auto names = training_option_names();
@@ -70,14 +70,6 @@ int bench(const Args& args) {
   int ok = 0;
   for (const auto& r : rep.rows) ok += r.ok ? 1 : 0;
   return ok > 0 ? 0 : 1;
-}
-
-int run_bench(const Args& args) {
-  try {
-    return bench(args);
-  } catch (const UsageError& e) {
-    return usage_error(reg, e.what());
-  }
 }
 
 }  // namespace

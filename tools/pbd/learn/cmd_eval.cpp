@@ -11,13 +11,13 @@
 namespace pbd::cli::learn {
 namespace {
 
-int run_eval(const Args& args);
+int eval(const Args& args);
 
 const Command reg{"eval", "metrics of a model on demonstrations (per demo and overall)",
                   "  pbd eval MODEL.yaml DEMOS... [--units U]\n"
                   "  DEMOS: CSV files, LASA .mat files or folders, compared as they are (recorded velocities, else forward\n"
                   "  differences). Reproductions start at each demo's first point and follow its own time grid (explicit Euler).",
-                  &run_eval};
+                  &eval};
 
 int eval(const Args& args) {
   const ParsedArgs a(args, {"--units"});
@@ -33,14 +33,6 @@ int eval(const Args& args) {
   if (!file.training.preprocessing.empty()) std::cout << "trained with preprocessing: " << file.training.preprocessing << "\n";
   std::cout << "\n" << seds::metrics_markdown(e, demos, model.units);
   return 0;
-}
-
-int run_eval(const Args& args) {
-  try {
-    return eval(args);
-  } catch (const UsageError& e) {
-    return usage_error(reg, e.what());
-  }
 }
 
 }  // namespace

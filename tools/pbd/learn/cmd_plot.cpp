@@ -12,13 +12,13 @@
 namespace pbd::cli::learn {
 namespace {
 
-int run_plot(const Args& args);
+int plot(const Args& args);
 
 const Command reg{"plot", "draw a model with its demonstrations and reproductions (.png or .svg)",
                   "  pbd plot MODEL.yaml [DEMOS...] -o FILE.png|FILE.svg [--dims I,J] [--size WxH] [--title TEXT]\n"
                   "           [--seeds N] [--no-streamlines] [--no-gaussians] [--no-reproductions]\n"
                   "  d = 2: one panel; d = 3: x-y and x-z projections side by side; d > 3: the pair --dims (0-based).",
-                  &run_plot};
+                  &plot};
 
 int plot(const Args& args) {
   const ParsedArgs a(args, {"-o", "--output", "--dims", "--size", "--title", "--seeds"},
@@ -58,14 +58,6 @@ int plot(const Args& args) {
   std::cout << "wrote " << out << " (" << L.width << "x" << L.height << ", " << L.panels.size() << " panel(s), " << L.streamlines
             << " streamlines, " << demos.demos.size() << " demos, " << repro.size() << " reproductions)\n";
   return 0;
-}
-
-int run_plot(const Args& args) {
-  try {
-    return plot(args);
-  } catch (const UsageError& e) {
-    return usage_error(reg, e.what());
-  }
 }
 
 }  // namespace

@@ -10,12 +10,12 @@
 namespace pbd::cli::learn {
 namespace {
 
-int run_synth(const Args& args);
+int synth(const Args& args);
 
 const Command reg{"synth", "write synthetic demonstrations (S, C, angle, spiral, line, linear) to CSV or .mat",
                   "  pbd synth -o FILE.csv|FILE.mat [--shape sshape|cshape|angle|spiral|line|linear] [--dim D] [--demos N]\n"
                   "            [--points N] [--rate HZ] [--noise STD] [--scale S] [--units U] [--seed N] [--target x,y,..]",
-                  &run_synth};
+                  &synth};
 
 int synth(const Args& args) {
   const ParsedArgs a(args, {"-o", "--output", "--shape", "--dim", "--demos", "--points", "--rate", "--noise", "--scale", "--units",
@@ -55,14 +55,6 @@ int synth(const Args& args) {
   else throw UsageError("-o " + out + ": use a .csv or .mat file name");
   std::cout << "wrote " << out << ": " << d.demos.size() << " demos of '" << seds::to_string(o.shape) << "', d = " << o.dim << "\n";
   return 0;
-}
-
-int run_synth(const Args& args) {
-  try {
-    return synth(args);
-  } catch (const UsageError& e) {
-    return usage_error(reg, e.what());
-  }
 }
 
 }  // namespace

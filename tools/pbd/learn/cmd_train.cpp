@@ -13,7 +13,7 @@
 namespace pbd::cli::learn {
 namespace {
 
-int run_train(const Args& args);
+int train(const Args& args);
 
 const std::string usage_text = std::string(
     "  pbd train DEMOS... -o MODEL.yaml [--units U] [--name NAME] [--quiet] [options below]\n"
@@ -22,7 +22,7 @@ const std::string usage_text = std::string(
     "  (pbdds-ds-model YAML) records K, seed, objective, stability, solver, preprocessing and the training metrics.\n") +
     training_usage();
 
-const Command reg{"train", "train a SEDS model from demonstrations (CSV, .mat or folders)", usage_text.c_str(), &run_train};
+const Command reg{"train", "train a SEDS model from demonstrations (CSV, .mat or folders)", usage_text.c_str(), &train};
 
 int train(const Args& args) {
   seds::TrainConfig cfg;
@@ -78,14 +78,6 @@ int train(const Args& args) {
   seds::save_model(output, seds::model_file(out, cfg, &ev, opts));
   std::cout << "model written to " << output << "\n";
   return 0;
-}
-
-int run_train(const Args& args) {
-  try {
-    return train(args);
-  } catch (const UsageError& e) {
-    return usage_error(reg, e.what());
-  }
 }
 
 }  // namespace
