@@ -71,9 +71,7 @@ const std::string& Value::as_string() const {
 
 // ---- decoder ------------------------------------------------------------------------------------
 
-namespace {
-
-size_t prim_size(Kind k) {
+size_t cdr_primitive_size(Kind k) {
   switch (k) {
     case Kind::Bool: case Kind::Octet: case Kind::Char: case Kind::Int8: case Kind::UInt8: return 1;
     case Kind::Int16: case Kind::UInt16: return 2;
@@ -82,6 +80,8 @@ size_t prim_size(Kind k) {
     default: return 0;
   }
 }
+
+namespace {
 
 // Smallest number of bytes a value of t can take on the wire (ignoring alignment): bounds allocation.
 uint64_t min_wire_size(const Type& t0, int depth = 0) {
@@ -95,7 +95,7 @@ uint64_t min_wire_size(const Type& t0, int depth = 0) {
       for (const auto& m : t.members) s += min_wire_size(*m.type, depth + 1);
       return s;
     }
-    default: return prim_size(t.kind);
+    default: return cdr_primitive_size(t.kind);
   }
 }
 
@@ -206,7 +206,7 @@ private:
   uint32_t u32(const char* what) { return static_cast<uint32_t>(raw(4, what)); }
 
   Value& scalar(Value& v, Kind k) {
-    uint64_t r = raw(prim_size(k), to_string(k));
+    uint64_t r = raw(cdr_primitive_size(k), to_string(k));
     switch (k) {
       case Kind::Bool: v.tag = Value::Tag::Bool; v.b = r != 0; break;
       case Kind::Octet: case Kind::UInt8: case Kind::UInt16: case Kind::UInt32: case Kind::UInt64:
@@ -241,7 +241,7 @@ private:
     const Type& el = el0.resolved();
     v.tag = Value::Tag::List;
     v.count = cnt;
-    size_t ps = prim_size(el.kind);
+    size_t ps = cdr_primitive_size(el.kind);
     bool prim = is_primitive(el.kind) || el.kind == Kind::Enum;
     if (cnt == 0) return v;
     // never allocate for more elements than the remaining bytes can hold

@@ -8,15 +8,6 @@ namespace pbd::idl {
 
 namespace {
 
-size_t wire_size(Kind k) {
-  switch (k) {
-    case Kind::Bool: case Kind::Octet: case Kind::Char: case Kind::Int8: case Kind::UInt8: return 1;
-    case Kind::Int16: case Kind::UInt16: return 2;
-    case Kind::Int32: case Kind::UInt32: case Kind::Float32: case Kind::Enum: return 4;
-    default: return 8;
-  }
-}
-
 class Encoder {
 public:
   explicit Encoder(bool le) : le_(le) {
@@ -113,7 +104,8 @@ private:
   }
 
   void scalar(Kind k, const Value& v) {
-    size_t n = wire_size(k);
+    const size_t n = cdr_primitive_size(k);
+    if (n == 0) fail(std::string("not a primitive: ") + to_string(k));
     if (k == Kind::Float32 || k == Kind::Float64) {
       double d;
       if (v.tag == Value::Tag::Float) d = v.f;

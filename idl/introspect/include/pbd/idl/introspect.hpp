@@ -48,6 +48,9 @@ enum class Kind {
   Array,     ///< T name[N]...: one Array per dimension, outermost first
   Alias      ///< typedef
 };
+
+/// Bytes of a primitive or enum on the wire (XCDR1, also its alignment); 0 for every other kind.
+size_t cdr_primitive_size(Kind k);
 const char* to_string(Kind k);   ///< "int32", "float64", "string", "struct", ...
 bool is_primitive(Kind k);       ///< Bool .. Float64
 
