@@ -164,7 +164,12 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{Objective::Mse, StabilityMode::Parametrised, 2},
                       Case{Objective::Mse, StabilityMode::Parametrised, 3},
                       Case{Objective::Mse, StabilityMode::Lyapunov, 2},
-                      Case{Objective::Mse, StabilityMode::Lyapunov, 3}),
+                      Case{Objective::Mse, StabilityMode::Lyapunov, 3},
+                      // d = 2, 3 run the fused fixed-size passes; other d the GEMM form: both are checked
+                      Case{Objective::Likelihood, StabilityMode::Constraint, 1},
+                      Case{Objective::Likelihood, StabilityMode::Lyapunov, 4},
+                      Case{Objective::Mse, StabilityMode::Constraint, 1},
+                      Case{Objective::Mse, StabilityMode::Parametrised, 4}),
     [](const ::testing::TestParamInfo<Case>& i) {
       const char* o = i.param.obj == Objective::Likelihood ? "Likelihood" : "Mse";
       const char* m = i.param.mode == StabilityMode::Constraint     ? "Constraint"

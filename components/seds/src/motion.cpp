@@ -72,6 +72,7 @@ Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode
   EmOptions em;
   em.kmeans.seed = c.seed;
   em.kmeans.restarts = std::max(1, c.em_restarts);
+  em.tol = c.em_tolerance;
   Fit f;
   const auto te = Clock::now();
   const EmResult gm = fit_gmm(joint, K, em);
@@ -263,6 +264,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     EmOptions em;
     em.kmeans.seed = c.seed;
     em.kmeans.restarts = std::max(1, c.em_restarts);
+    em.tol = c.em_tolerance;
     std::vector<EmResult> gm(static_cast<std::size_t>(nc));
     parallel_for(nc, threads, [&](int i) {
       const auto t = Clock::now();

@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -75,6 +76,112 @@ double lambda_max(const Eigen::MatrixXd& B, Eigen::VectorXd* v) {
   return es.eigenvalues()(n - 1);
 }
 
+// ---- fused per-point passes for d = 2 and 3 (fixed-size inner loops; one pass over the data, no K×T buffers) ----
+// Phi: NF×T column-major data features (point t's features contiguous), Th: K×NF row-major (row k = Θ_k), Mom: NF×K
+// column-major moments Σ_t w_kt φ_t, w: K scratch. Mathematically the same as the GEMM form of Impl::evaluate.
+
+// Likelihood: J·T = −Σ_t log Σ_k exp(Θ_k·φ_t); with grad, Mom = Σ_t γ_kt φ_t (γ the responsibilities).
+template <int NF>
+double lik_pass(const double* Phi, int T, const double* Th, int K, double* Mom, double* w, bool grad) {
+  double sum = 0.0;
+  if (grad) std::fill(Mom, Mom + static_cast<std::size_t>(NF) * K, 0.0);
+  for (int t = 0; t < T; ++t) {
+    const double* ph = Phi + static_cast<std::size_t>(t) * NF;
+    double amax = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < K; ++k) {
+      const double* th = Th + static_cast<std::size_t>(k) * NF;
+      double a = 0.0;
+      for (int i = 0; i < NF; ++i) a += th[i] * ph[i];
+      w[k] = a;
+      amax = a > amax ? a : amax;
+    }
+    double s = 0.0;
+    for (int k = 0; k < K; ++k) {
+      w[k] = std::exp(w[k] - amax);
+      s += w[k];
+    }
+    sum += amax + std::log(s);
+    if (!grad) continue;
+    const double inv = 1.0 / s;
+    for (int k = 0; k < K; ++k) {
+      const double g = w[k] * inv;
+      double* m = Mom + static_cast<std::size_t>(k) * NF;
+      for (int i = 0; i < NF; ++i) m[i] += g * ph[i];
+    }
+  }
+  return -sum;
+}
+
+// MSE: J·T = ½ Σ_t ‖Σ_k h_kt A_k x_t − v_t‖², h = softmax_k(Θ_k·φ_t). With grad: GA (d²×K column-major) = Σ_t h_kt e_t x_tᵀ
+// (entry i + d·j) and Mom = Σ_t β_kt φ_t, β_kt = h_kt (e_tᵀA_k x_t − Σ_l h_lt e_tᵀA_l x_t) = ∂(J·T)/∂a_kt.
+template <int d, int NF>
+double mse_pass(const double* Phi, const double* X, const double* V, int T, const double* Th, const double* A, int K,
+                double* Mom, double* GA, double* w, double* y, bool grad) {
+  double sum = 0.0;
+  if (grad) {
+    std::fill(Mom, Mom + static_cast<std::size_t>(NF) * K, 0.0);
+    std::fill(GA, GA + static_cast<std::size_t>(d * d) * K, 0.0);
+  }
+  for (int t = 0; t < T; ++t) {
+    const double* ph = Phi + static_cast<std::size_t>(t) * NF;
+    const double* x = X + static_cast<std::size_t>(t) * d;
+    const double* v = V + static_cast<std::size_t>(t) * d;
+    double amax = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < K; ++k) {
+      const double* th = Th + static_cast<std::size_t>(k) * NF;
+      double a = 0.0;
+      for (int i = 0; i < NF; ++i) a += th[i] * ph[i];
+      w[k] = a;
+      amax = a > amax ? a : amax;
+    }
+    double s = 0.0;
+    for (int k = 0; k < K; ++k) {
+      w[k] = std::exp(w[k] - amax);
+      s += w[k];
+    }
+    const double inv = 1.0 / s;
+    double f[d] = {};
+    for (int k = 0; k < K; ++k) {
+      w[k] *= inv;  // h_kt
+      const double* Ak = A + static_cast<std::size_t>(k) * d * d;  // column-major d×d
+      double* yk = y + static_cast<std::size_t>(k) * d;
+      for (int i = 0; i < d; ++i) {
+        double acc = 0.0;
+        for (int j = 0; j < d; ++j) acc += Ak[i + d * j] * x[j];
+        yk[i] = acc;
+        f[i] += w[k] * acc;
+      }
+    }
+    double e[d], ee = 0.0;
+    for (int i = 0; i < d; ++i) {
+      e[i] = f[i] - v[i];
+      ee += e[i] * e[i];
+    }
+    sum += 0.5 * ee;
+    if (!grad) continue;
+    double cbar = 0.0;
+    for (int k = 0; k < K; ++k) {
+      const double* yk = y + static_cast<std::size_t>(k) * d;
+      double c = 0.0;
+      for (int i = 0; i < d; ++i) c += e[i] * yk[i];
+      y[static_cast<std::size_t>(K) * d + k] = c;  // coef_k (scratch after the K·d products)
+      cbar += w[k] * c;
+    }
+    for (int k = 0; k < K; ++k) {
+      const double h = w[k];
+      const double beta = h * (y[static_cast<std::size_t>(K) * d + k] - cbar);
+      double* m = Mom + static_cast<std::size_t>(k) * NF;
+      for (int i = 0; i < NF; ++i) m[i] += beta * ph[i];
+      double* g = GA + static_cast<std::size_t>(k) * d * d;
+      for (int j = 0; j < d; ++j) {
+        const double hx = h * x[j];
+        for (int i = 0; i < d; ++i) g[i + d * j] += hx * e[i];
+      }
+    }
+  }
+  return sum;
+}
+
 }  // namespace
 
 struct SedsProblem::Impl {
@@ -123,6 +230,9 @@ struct SedsProblem::Impl {
   Eigen::MatrixXd F, E;        // d×T
   Eigen::MatrixXd coef;        // K×T
   Eigen::MatrixXd IdD, S2, Pm_tmp;  // D×D
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> ThetaRM;  // Θ row-major (fused passes)
+  Eigen::MatrixXd Astack;      // d×(K·d): A_k side by side (fused MSE pass)
+  Eigen::VectorXd wbuf, ybuf;  // K and K·(d + 1) scratch of the fused passes
   Eigen::VectorXd s1, Pmu;     // D
   Eigen::LLT<Eigen::MatrixXd> llt;
 
@@ -291,6 +401,72 @@ struct SedsProblem::Impl {
     }
   }
 
+  // d = 2, 3: the fused passes, then the same per-component chain rule as the GEMM form.
+  double evaluate_fused(Eigen::VectorXd* grad) {
+    const double invT = 1.0 / T;
+    ThetaRM = Theta;  // row-major copy: row k contiguous
+    const bool g = grad != nullptr;
+    double J;
+    if (obj == Objective::Likelihood) {
+      J = (d == 2 ? lik_pass<15>(Phi.data(), T, ThetaRM.data(), K, Mom.data(), wbuf.data(), g)
+                  : lik_pass<28>(Phi.data(), T, ThetaRM.data(), K, Mom.data(), wbuf.data(), g)) * invT;
+      if (!std::isfinite(J)) return std::numeric_limits<double>::infinity();
+      if (!g) return J;
+      grad->setZero(n);
+      likelihood_gradient(*grad);
+      return J;
+    }
+    for (int k = 0; k < K; ++k) Astack.middleCols(k * d, d) = comps[k].A;
+    J = (d == 2 ? mse_pass<2, 6>(Phi.data(), X.data(), V.data(), T, ThetaRM.data(), Astack.data(), K, Mom.data(), GA.data(),
+                                 wbuf.data(), ybuf.data(), g)
+                : mse_pass<3, 10>(Phi.data(), X.data(), V.data(), T, ThetaRM.data(), Astack.data(), K, Mom.data(), GA.data(),
+                                  wbuf.data(), ybuf.data(), g)) * invT;
+    if (!std::isfinite(J)) return std::numeric_limits<double>::infinity();
+    if (!g) return J;
+    grad->setZero(n);
+    Mom *= invT;  // the passes sum over points; the chain rule below expects ∂J/∂a = β/T
+    mse_gradient(*grad);
+    return J;
+  }
+
+  // ∂J/∂θ of the likelihood from Mom = Σ_t γ_kt φ_t (count, first and second moments of the responsibilities).
+  void likelihood_gradient(Eigen::VectorXd& grad) {
+    const double invT = 1.0 / T;
+    Eigen::VectorXd g_m(D);
+    Eigen::MatrixXd G(D, D);
+    const Eigen::MatrixXd gA0 = Eigen::MatrixXd::Zero(d, d);
+    for (int k = 0; k < K; ++k) {
+      const Comp& c = comps[k];
+      const double nk = centred_moments(k, c.m);
+      double* out = grad.data() + k * nc;
+      out[0] = std::exp(c.log_prior) - nk * invT;
+      g_m.noalias() = (-invT) * (c.Prec * s1);
+      G.noalias() = c.Prec * S2 * c.Prec;
+      G -= nk * c.Prec;
+      G *= -0.5 * invT;
+      backprop(c, g_m, G, gA0, out);
+    }
+  }
+
+  // ∂J/∂θ of the MSE from Mom = Σ_t β_kt φ_t / T and GA = Σ_t h_kt e_t x_tᵀ (unscaled).
+  void mse_gradient(Eigen::VectorXd& grad) {
+    const double invT = 1.0 / T;
+    Eigen::VectorXd g_m(d);
+    Eigen::MatrixXd G(d, d), gA(d, d);
+    for (int k = 0; k < K; ++k) {
+      const Comp& c = comps[k];
+      double* out = grad.data() + k * nc;
+      const double bk = centred_moments(k, c.mu);
+      out[0] = bk;
+      gA = invT * Eigen::Map<const Eigen::MatrixXd>(GA.col(k).data(), d, d);
+      g_m.noalias() = c.Prec * s1;
+      G.noalias() = c.Prec * S2 * c.Prec;
+      G -= bk * c.Prec;
+      G *= 0.5;
+      backprop(c, g_m, G, gA, out);
+    }
+  }
+
   double evaluate(const Eigen::VectorXd& th, Eigen::VectorXd* grad) {
     decode(th, comps, P);
     // Θ from the per-component quantities: log-weights a_kt = log π_k + log N(z_t; m_k, Σ_k) = (Θ Φ)_kt.
@@ -305,6 +481,7 @@ struct SedsProblem::Impl {
       llt.solveInPlace(c.Prec);
       theta_row(k, c.m, c.Prec, c.log_prior - 0.5 * logdet - 0.5 * D * kLog2Pi);
     }
+    if (d == 2 || d == 3) return evaluate_fused(grad);
     logw.noalias() = Theta * Phi;
     colmax = logw.colwise().maxCoeff();
     resp = logw;
@@ -319,20 +496,7 @@ struct SedsProblem::Impl {
       grad->setZero(n);
       resp.array().rowwise() /= colsum.array();  // responsibilities γ_kt
       Mom.noalias() = Phi * resp.transpose();     // Σ_t γ_kt φ(z_t), all k at once
-      Eigen::VectorXd g_m(D);
-      Eigen::MatrixXd G(D, D);
-      const Eigen::MatrixXd gA0 = Eigen::MatrixXd::Zero(d, d);
-      for (int k = 0; k < K; ++k) {
-        const Comp& c = comps[k];
-        const double nk = centred_moments(k, c.m);
-        double* out = grad->data() + k * nc;
-        out[0] = std::exp(c.log_prior) - nk * invT;
-        g_m.noalias() = (-invT) * (c.Prec * s1);
-        G.noalias() = c.Prec * S2 * c.Prec;
-        G -= nk * c.Prec;
-        G *= -0.5 * invT;
-        backprop(c, g_m, G, gA0, out);
-      }
+      likelihood_gradient(*grad);
       return J;
     }
     // MSE: h = softmax(a); f_t = Σ_k h_kt A_k x_t.
@@ -354,20 +518,7 @@ struct SedsProblem::Impl {
       for (int i = 0; i < d; ++i) EX.row(i + d * j) = E.row(i).cwiseProduct(X.row(j));
     GA.noalias() = EX * resp.transpose();    // Σ_t h_kt e_t x_tᵀ, all k
     Mom.noalias() = Phi * coef.transpose();  // Σ_t β_kt φ(x_t), all k
-    Eigen::VectorXd g_m(d);
-    Eigen::MatrixXd G(d, d), gA(d, d);
-    for (int k = 0; k < K; ++k) {
-      const Comp& c = comps[k];
-      double* out = grad->data() + k * nc;
-      const double bk = centred_moments(k, c.mu);
-      out[0] = bk;
-      gA = invT * Eigen::Map<const Eigen::MatrixXd>(GA.col(k).data(), d, d);
-      g_m.noalias() = c.Prec * s1;
-      G.noalias() = c.Prec * S2 * c.Prec;
-      G -= bk * c.Prec;
-      G *= 0.5;
-      backprop(c, g_m, G, gA, out);
-    }
+    mse_gradient(*grad);
     return J;
   }
 
@@ -505,6 +656,10 @@ SedsProblem::SedsProblem(const TrainingSet& data, Objective objective, Stability
   if (objective == Objective::Mse) {
     I.AS.resize(k * d, d); I.AXall.resize(k * d, T); I.EX.resize(d * d, T); I.GA.resize(d * d, k);
   }
+  I.ThetaRM.resize(k, I.nf);
+  I.Astack.resize(d, k * d);
+  I.wbuf.resize(k);
+  I.ybuf.resize(k * (d + 1));
 }
 SedsProblem::~SedsProblem() = default;
 SedsProblem::SedsProblem(SedsProblem&&) noexcept = default;

@@ -83,6 +83,7 @@ void check_options(const SedsOptions& o) {
   if (!(o.margin > 0) || !(o.margin < 1)) bad("margin", o.margin, "in (0, 1)");
   if (!(o.cov_regularisation > 0)) bad("cov_regularisation", o.cov_regularisation, "> 0");
   if (!(o.time_limit_s >= 0)) bad("time_limit_s", o.time_limit_s, "≥ 0 (0 = no limit)");
+  if (o.lbfgs_memory < 0) bad("lbfgs_memory", o.lbfgs_memory, "≥ 0 (0 = NLopt's default)");
 }
 
 Solver resolve(Solver s, StabilityMode mode) {
@@ -178,6 +179,10 @@ RunOutcome run_nlopt(Tracker& t, Solver solver, const Eigen::VectorXd& x0, int m
   nlopt_set_maxeval(ctx.opt, max_evals);
   nlopt_set_ftol_rel(ctx.opt, o.tolerance);
   nlopt_set_xtol_rel(ctx.opt, o.xtol_rel);
+  if (o.lbfgs_memory > 0) {
+    nlopt_set_vector_storage(ctx.opt, static_cast<unsigned>(o.lbfgs_memory));
+    if (local) nlopt_set_vector_storage(local, static_cast<unsigned>(o.lbfgs_memory));
+  }
   if (o.time_limit_s > 0) nlopt_set_maxtime(ctx.opt, std::max(1e-3, t.remaining_s()));
   if (step > 0) nlopt_set_initial_step1(ctx.opt, step);
   std::vector<double> x(x0.data(), x0.data() + n);

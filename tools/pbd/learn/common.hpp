@@ -18,7 +18,7 @@ namespace pbd::cli::learn {
 inline const std::set<std::string>& training_option_names() {
   static const std::set<std::string> s{"--solver",     "--objective", "--stability", "--k",        "--k-max",
                                        "--seed",       "--max-iter",  "--restarts",  "--time-limit",
-                                       "--select", "--criterion", "--k-tolerance", "--folds", "--threads", "--max-points",
+                                       "--select", "--criterion", "--k-tolerance", "--folds", "--threads", "--max-points", "--em-tol",
                                        // shaping of the trained model (pbd::seds::ShapingConfig)
                                        "--max-speed-factor", "--speed-onset-factor", "--min-rate-factor",
                                        "--rate-radius-factor",
@@ -37,6 +37,7 @@ inline const char* training_usage() {
   return "  SEDS:  [--solver ipopt|cobyla|bobyqa|slsqp|auglag|mma|ccsaq|lbfgs|auto] [--objective likelihood|mse]\n"
          "         [--stability constraint|parametrised|lyapunov|auto|MODE,MODE..] [--k N|auto] [--k-max N] [--seed N]\n"
          "         [--max-iter N] [--restarts N] [--time-limit S] [--max-points N] (fit on every n-th sample, at most N; 0 = all)\n"
+         "         [--em-tol NATS] (EM stops when the mean log-likelihood per point changes less)\n"
          "  K selection (--k auto): [--select cv|bic] [--criterion vrmse|sea] [--k-tolerance FRACTION] [--folds N]\n"
          "         [--threads N] (candidates in parallel; 0 = all cores)\n"
          "  Shaping of the executed field (pbd::seds::ShapingConfig; stored in the model): [--max-speed-factor F]\n"

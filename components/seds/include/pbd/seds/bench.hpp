@@ -110,6 +110,7 @@ struct TrainConfig {
   int max_training_points = 2000; ///< fit on at most this many samples (every n-th of each demo, the last kept);
                                   ///< 0 = all. The metrics always use every sample.
   int em_restarts = 3;            ///< k-means restarts of the EM initialisation, ≥ 1
+  double em_tolerance = 1e-5;     ///< EM stops when the mean log-likelihood changes less [nats/point] (EmOptions::tol)
   unsigned seed = 1;              ///< seeds k-means/EM and SEDS (overrides seds.seed)
   ShapingConfig shaping;          ///< the trained model's speed floor and speed limit (default_shaping)
 };

@@ -127,6 +127,8 @@ struct SedsOptions {
   double cov_regularisation = 1e-6;  ///< ε added to every covariance diagonal (normalised units²); > 0
   double time_limit_s = 0.0;   ///< wall-clock limit for the whole call [s]; 0 = none
   unsigned seed = 1;           ///< seeds NLopt's internal random numbers and the restart jitter
+  int lbfgs_memory = 0;        ///< NLopt vector storage: the L-BFGS history (LD_LBFGS, AUGLAG's inner L-BFGS); 0 = NLopt's
+                               ///< default
   bool seds_initialisation = true;  ///< apply seds_initial_guess() (gmm.hpp, min_rate = max(1e-3, margin)) to the given GMM
 };
 
