@@ -433,8 +433,10 @@ TEST(TrainMotion, SelectionAcrossStabilityModesAndOneDemoFallsBackToBic) {
   EXPECT_EQ(out.selection.candidates[3].stability, StabilityMode::Lyapunov);
   const Candidate& ch = out.selection.candidates[static_cast<std::size_t>(out.selection.chosen)];
   EXPECT_EQ(out.result.model.stability, ch.stability);
-  for (const Candidate& cd : out.selection.candidates)
-    if (cd.ok) EXPECT_LE(ch.criterion, cd.criterion * (1 + c.selection_tolerance)) << selection_line(out.selection);
+  for (const Candidate& cd : out.selection.candidates) {
+    if (!cd.ok) continue;
+    EXPECT_LE(ch.criterion, cd.criterion * (1 + c.selection_tolerance)) << selection_line(out.selection);
+  }
   DemoSet one = angle;
   one.demos.resize(1);
   const TrainOutcome b = train_motion(one, c);

@@ -1,9 +1,12 @@
 // pbd_bench_seds — figures of the learning core, printed as Markdown:
-//  1. training time for 7 demos × 1000 points in 2-D (resampled by pbd::seds::preprocess) (synthetic; LAIR and HelloWorld from the shipped data
-//     folder when present) for K = 4, 5, 6, every chosen solver and cost: median and worst over repetitions,
-//     velocity RMSE, cost evaluations;
-//  2. f(ξ) per call [ns] for d = 2, 3, 6 with K = 6: DsEvaluator against a naive dynamic-size Eigen GMR
-//     evaluation (inverse and determinant per call) measured in the same run.
+//  1. f(ξ) per call [ns] for d = 2, 3, 6 with K = 6: DsEvaluator against a naive dynamic-size Eigen GMR
+//     evaluation (inverse and determinant per call) measured in the same run;
+//  2. training time end to end (preprocessing + EM + SEDS, train_motion with K given, one thread) for 2-D motions of
+//     7 demos × 1000 points (synthetic S and angle shapes; LAIR and HelloWorld from the shipped data folder when
+//     present) and a 3-D motion of 9 × 1000: median and worst over repetitions, EM and SEDS apart, alone and with
+//     two busy training threads beside it; the previous defaults (SLSQP on every point, EM to 1e-10) measured in the
+//     same run as the baseline; the flop count of one cost+gradient pass and of the whole fit, the rate reached and
+//     the machine's dense-GEMM rate measured in the same run (its practical peak).
 // The reference MATLAB figures (seds_method.md) are quoted, not measured.
 #include "pbd/seds/bench.hpp"
 #include "pbd/seds/ds.hpp"
@@ -15,6 +18,7 @@
 #include "pbd/seds/synthetic.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -36,9 +40,11 @@ namespace {
 
 struct Config {
   std::string data_dir = PBD_DEFAULT_DATA_DIR;
-  int reps = 3;
-  std::vector<int> ks = {4, 5, 6};
-  std::vector<std::string> solvers = {"ipopt", "nlopt:slsqp", "nlopt:lbfgs"};
+  int reps = 5;
+  std::vector<int> ks = {6};
+  std::vector<int> ks3 = {8};
+  std::vector<std::string> solvers;  // extra rows besides the defaults and the previous defaults
+  bool load = true;
   std::vector<std::string> objectives = {"likelihood", "mse"};
   int max_iter = 1000;
   int batches = 30;
@@ -49,11 +55,12 @@ struct Config {
 
 [[noreturn]] void usage(const char* msg) {
   std::cerr << "pbd_bench_seds: " << msg << "\n"
-            << "usage: pbd_bench_seds [--data DIR] [--reps N] [--k 4,5,6] [--solvers ipopt,nlopt:slsqp,nlopt:lbfgs,...|all]\n"
+            << "usage: pbd_bench_seds [--data DIR] [--reps N] [--k 6] [--k3 8] [--solvers ipopt,nlopt:slsqp,...|all]\n"
                "                      [--objectives likelihood,mse] [--max-iter N] [--batches N] [--calls N]\n"
-               "                      [--no-training] [--no-eval]\n"
-               "  nlopt:lbfgs and nlopt:bobyqa run with the parametrised (stable by construction) model, the others\n"
-               "  with the SEDS stability constraint.\n";
+               "                      [--no-training] [--no-eval] [--no-load]\n"
+               "  Rows: the defaults, the previous defaults (baseline) and one row per --solvers entry; nlopt:lbfgs and\n"
+               "  nlopt:bobyqa run the parametrised (stable by construction) model, the others the SEDS constraint.\n"
+               "  --no-load skips the runs beside two busy training threads.\n";
   std::exit(2);
 }
 
@@ -65,6 +72,8 @@ std::vector<std::string> split(const std::string& s) {
     if (!item.empty()) out.push_back(item);
   return out;
 }
+
+volatile double g_sink = 0;  // keeps the optimiser from dropping the evaluations
 
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -86,8 +95,9 @@ std::string fmt(double v, int prec = 3) {
 
 struct Dataset {
   std::string label;              // what the table says
-  DemoSet demos;                  // 7 demos (first 7 of the file)
+  DemoSet demos;                  // 7 demos (first 7 of the file), 9 for the 3-D motion
   PreprocessOptions preprocess;   // every demo resampled to 1000 points uniformly in time (+ dataset defaults)
+  std::vector<int> ks;            // K values to time
 };
 
 // The preprocessing every data set gets: resampled to 1000 points per demo (uniformly in time) by the core.
@@ -111,7 +121,21 @@ std::vector<Dataset> datasets(const Config& c) {
     o.seed = 11;
     DemoSet d = make_synthetic_demos(o);
     d.name = "synthetic " + to_string(shape);
-    out.push_back({d.name + " (mm)", d, thousand_points()});
+    out.push_back({d.name + " 2-D 7×1000 (mm)", d, thousand_points(), c.ks});
+  }
+  {
+    SyntheticOptions o;
+    o.shape = SyntheticShape::SShape;
+    o.dim = 3;
+    o.n_demos = 9;
+    o.points = 1000;
+    o.units_scale = 100.0;
+    o.units = "mm";
+    o.noise_std = 0.2;
+    o.seed = 12;
+    DemoSet d = make_synthetic_demos(o);
+    d.name = "synthetic sshape 3-D";
+    out.push_back({d.name + " 9×1000 (mm)", d, thousand_points(), c.ks3});
   }
   struct Real {
     const char* folder;
@@ -136,59 +160,150 @@ std::vector<Dataset> datasets(const Config& c) {
     BenchOptions bo;  // the bench's own defaults of that dataset kind (LAIR: shift to goal, Savitzky–Golay)
     bo.dataset = r.kind;
     bo.train.preprocess = thousand_points();
-    out.push_back({d.name + " (" + r.units + ")", d, with_dataset_defaults(bo).train.preprocess});
+    out.push_back({d.name + " 2-D 7×1000 (" + r.units + ")", d, with_dataset_defaults(bo).train.preprocess, c.ks});
   }
   return out;
 }
 
+// The machine's practical peak: a dense double GEMM (Eigen, one thread, the flags this program is built with).
+double gemm_gflops() {
+  const int n = 384;
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n), B = Eigen::MatrixXd::Random(n, n);
+  Eigen::MatrixXd C(n, n);
+  std::vector<double> rates;
+  for (int r = 0; r < 7; ++r) {
+    const auto t0 = Clock::now();
+    C.noalias() = A * B;
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    g_sink = g_sink + C(0, 0);
+    rates.push_back(2.0 * n * n * n / s * 1e-9);
+  }
+  return median(rates);
+}
+
+struct Row {
+  std::string label;        // which configuration
+  TrainConfig config;
+};
+
+// The configurations timed: the defaults, the previous defaults (the baseline of this run), the --solvers rows.
+std::vector<Row> configurations(const Config& c, Objective obj) {
+  std::vector<Row> rows;
+  TrainConfig def;
+  def.seds.objective = obj;
+  def.seds.max_iterations = c.max_iter;
+  def.threads = 1;
+  rows.push_back({"defaults", def});
+  TrainConfig old = def;  // the defaults before this pass: SLSQP with the constraint on every sample, EM to 1e-10
+  old.seds.solver = Solver::NloptSlsqp;
+  old.seds.stability = StabilityMode::Constraint;
+  old.seds.tolerance = 1e-7;
+  old.max_training_points = 0;
+  old.em_tolerance = 1e-10;
+  old.shaping.max_speed_factor = 0;
+  old.shaping.min_rate_factor = 0;
+  rows.push_back({"previous defaults (baseline)", old});
+  for (const auto& sname : c.solvers) {
+    TrainConfig t = def;
+    t.seds.solver = solver_from_string(sname);
+    t.seds.stability = (t.seds.solver == Solver::NloptLbfgs || t.seds.solver == Solver::NloptBobyqa) ? StabilityMode::Parametrised
+                                                                                                        : StabilityMode::Constraint;
+    rows.push_back({sname, t});
+  }
+  return rows;
+}
+
+struct Timing {
+  std::vector<double> total, em, seds;
+  TrainOutcome first;
+  std::string error;
+};
+
+Timing time_fits(const Dataset& ds, TrainConfig tc, int reps) {
+  Timing t;
+  for (int r = 0; r < reps; ++r) {
+    tc.seed = 1;  // the same fit every time: the spread is the machine's
+    try {
+      TrainOutcome out = train_motion(ds.demos, tc);
+      t.total.push_back(out.seconds);
+      t.em.push_back(out.em_seconds);
+      t.seds.push_back(out.result.seconds);
+      if (r == 0) t.first = std::move(out);
+    } catch (const std::exception& e) {
+      t.error = e.what();
+      break;
+    }
+  }
+  return t;
+}
+
+// Runs `fn` while two other threads train the same motion in a loop (the "two threads beside it" case).
+template <class F>
+void beside_two_busy_threads(const Dataset& ds, const TrainConfig& tc, F&& fn) {
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> busy;
+  for (int i = 0; i < 2; ++i)
+    busy.emplace_back([&] {
+      while (!stop) {
+        try {
+          train_motion(ds.demos, tc);
+        } catch (...) {
+          return;
+        }
+      }
+    });
+  fn();
+  stop = true;
+  for (auto& b : busy) b.join();
+}
+
 void bench_training(const Config& c) {
-  std::cout << "\n## Training time: 7 demos × 1000 points, 2-D\n\n";
-  std::cout << "Repetitions: " << c.reps << " (median / worst). Time = preprocessing + EM + SEDS; evaluations = cost "
-               "evaluations of the optimiser; Vrmse over all training points, in the data's unit per second.\n";
-  std::cout << "Reference (SEDS v1.95 under GNU Octave 7.3 with Octave's SQP, LASA Angle/Sshape, 7×1000, K = 4–6; "
-               "quoted from docs, not measured here): likelihood 5–31 s per fit, MSE 51–140 s per fit "
-               "(500-iteration cap).\n\n";
+  std::cout << "\n## Training time, end to end\n\n";
+  const double peak = gemm_gflops();
+  std::cout << "train_motion with K given, one thread, " << c.reps << " repetitions (median / worst) of the same fit; total = "
+               "preprocessing + k-means/EM + SEDS; EM and SEDS also apart (medians). \"beside 2\": the median while two "
+               "other threads train the same motion non-stop (on this 2-core machine: every core busy). Flops: one "
+               "cost+gradient pass (SedsProblem::flops_per_evaluation: multiply-adds 2, exp/log 20) and the whole fit "
+               "(SEDS evaluations × pass + EM iterations × its two passes; k-means and the solver's own work not counted); "
+               "rate = fit flops / median total time. Machine peak measured in this run: dense GEMM 384³, one thread, "
+               << fmt(peak) << " GFLOP/s. Baseline in the same run: the previous defaults (NLopt SLSQP with the "
+               "stability constraint on every sample, EM to 1e-10).\n"
+               "Reference (SEDS v1.95 under GNU Octave 7.3 with Octave's SQP, LASA Angle/Sshape, 7×1000, K = 4–6; "
+               "quoted from docs, not measured here): likelihood 5–31 s per fit, MSE 51–140 s per fit (500-iteration cap).\n\n";
   const std::vector<Dataset> sets = datasets(c);
-  std::cout << "\n| data | objective | solver | stability | K | median [s] | worst [s] | evaluations | Vrmse | "
-               "stability margin | status |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::cout << "| data | objective | configuration (solver, stability) | K | total median [s] | worst [s] | beside 2 [s] | EM [s] | "
+               "SEDS [s] | evaluations | pass [MFLOP] | fit [GFLOP] | rate [GFLOP/s] | of peak | train Vrmse | status |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& ds : sets) {
     for (const auto& obj : c.objectives) {
-      for (const auto& sname : c.solvers) {
-        for (int k : c.ks) {
-          TrainConfig tc;
+      const Objective o = obj == "mse" ? Objective::Mse : Objective::Likelihood;
+      for (Row row : configurations(c, o)) {
+        for (int k : ds.ks) {
+          TrainConfig tc = row.config;
           tc.k = k;
           tc.preprocess = ds.preprocess;
-          tc.seds.objective = obj == "mse" ? Objective::Mse : Objective::Likelihood;
-          tc.seds.solver = solver_from_string(sname);
-          tc.seds.stability = (tc.seds.solver == Solver::NloptLbfgs || tc.seds.solver == Solver::NloptBobyqa)
-                                  ? StabilityMode::Parametrised
-                                  : StabilityMode::Constraint;
-          tc.seds.max_iterations = c.max_iter;
-          std::vector<double> secs;
-          double vr = NAN, margin = NAN;
-          int evals = 0;
-          std::string status;
-          std::string error;
-          for (int r = 0; r < c.reps; ++r) {
-            tc.seed = static_cast<unsigned>(1 + r);
-            try {
-              const TrainOutcome out = train_motion(ds.demos, tc);
-              secs.push_back(out.seconds);
-              if (r == 0) {
-                evals = out.result.evaluations;
-                status = to_string(out.result.status);
-                margin = out.result.stability_margin;
-                if (out.result.status != TrainStatus::Failed) vr = evaluate(out.result.model, out.prepared).mean.vrmse;
-              }
-            } catch (const std::exception& e) {
-              error = e.what();
-              break;
-            }
+          const Timing t = time_fits(ds, tc, c.reps);
+          std::vector<double> beside;
+          if (c.load && t.error.empty())
+            beside_two_busy_threads(ds, tc, [&] { beside = time_fits(ds, tc, c.reps).total; });
+          const TrainOutcome& out = t.first;
+          double pass = NAN, fit = NAN, vr = NAN;
+          std::string status = t.error.empty() ? to_string(out.result.status) : "error: " + t.error;
+          if (t.error.empty()) {
+            const SedsProblem p(out.training, o, out.result.model.stability, k);
+            pass = p.flops_per_evaluation(true);
+            const double N = out.training.size(), D = 2.0 * out.training.dim(), nf = 1 + D + D * (D + 1) / 2;
+            const double em_iter = 4.0 * k * nf * N + 21.0 * k * N + 20.0 * N;  // E-step and M-step passes
+            fit = out.result.evaluations * pass + out.em_iterations * em_iter;
+            if (out.result.status != TrainStatus::Failed) vr = evaluate(out.result.model, out.prepared).mean.vrmse;
           }
-          std::cout << "| " << ds.label << " | " << obj << " | " << sname << " | "
-                    << (tc.seds.stability == StabilityMode::Parametrised ? "parametrised" : "constraint") << " | " << k
-                    << " | " << fmt(median(secs)) << " | " << fmt(worst(secs)) << " | " << evals << " | " << fmt(vr)
-                    << " | " << fmt(margin, 2) << " | " << (error.empty() ? status : "error: " + error) << " |\n"
+          const double rate = fit / median(t.total) * 1e-9;
+          std::cout << "| " << ds.label << " | " << obj << " | " << row.label << " (" << out.result.solver << ", "
+                    << to_string(out.result.model.stability) << ") | " << k << " | " << fmt(median(t.total)) << " | "
+                    << fmt(worst(t.total)) << " | " << fmt(median(beside)) << " | " << fmt(median(t.em)) << " | "
+                    << fmt(median(t.seds)) << " | " << out.result.evaluations << " | " << fmt(pass * 1e-6) << " | "
+                    << fmt(fit * 1e-9) << " | " << fmt(rate) << " | " << fmt(100 * rate / peak, 2) << " % | " << fmt(vr)
+                    << " | " << status << " |\n"
                     << std::flush;
         }
       }
@@ -243,7 +358,6 @@ Eigen::VectorXd naive_f(const DsModel& m, const Eigen::VectorXd& x) {
   return m.scale * f;
 }
 
-volatile double g_sink = 0;  // keeps the optimiser from dropping the evaluations
 
 template <class F>
 std::vector<double> time_batches(const Config& c, const Eigen::MatrixXd& pts, F&& f) {
@@ -311,9 +425,10 @@ int main(int argc, char** argv) {
     };
     if (a == "--data") c.data_dir = value();
     else if (a == "--reps") c.reps = integer(1);
-    else if (a == "--k") {
-      c.ks.clear();
-      for (const auto& s : split(value())) c.ks.push_back(std::atoi(s.c_str()));
+    else if (a == "--k" || a == "--k3") {
+      std::vector<int>& ks = a == "--k" ? c.ks : c.ks3;
+      ks.clear();
+      for (const auto& s : split(value())) ks.push_back(std::atoi(s.c_str()));
     } else if (a == "--solvers") {
       const std::string v = value();
       c.solvers = v == "all" ? std::vector<std::string>{"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq", "nlopt:auglag-lbfgs",
@@ -325,6 +440,7 @@ int main(int argc, char** argv) {
     else if (a == "--calls") c.calls = integer(1);
     else if (a == "--no-training") c.training = false;
     else if (a == "--no-eval") c.eval = false;
+    else if (a == "--no-load") c.load = false;
     else if (a == "--help" || a == "-h") usage("help");
     else usage(("unknown argument '" + a + "'").c_str());
   }

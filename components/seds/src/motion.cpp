@@ -61,6 +61,7 @@ int subsample_for(const DemoSet& prepared, int user, int max_points) {
 struct Fit {
   SedsResult result;
   double em_seconds = 0.0;
+  int em_iterations = 0;
 };
 
 Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode mode, const TrainConfig& c,
@@ -77,6 +78,7 @@ Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode
   const auto te = Clock::now();
   const EmResult gm = fit_gmm(joint, K, em);
   f.em_seconds = since(te);
+  f.em_iterations = gm.iterations;
   SedsOptions so = c.seds;
   so.seed = c.seed;
   so.stability = mode;
@@ -225,6 +227,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     out.result = f.result;
     out.k = c.k;
     out.em_seconds = f.em_seconds;
+    out.em_iterations = f.em_iterations;
     out.seconds = since(t0);
     return out;
   }
@@ -293,6 +296,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     ch.status = to_string(out.result.status);
     out.k = ch.k;
     out.em_seconds = ch.seconds;
+    out.em_iterations = gm[static_cast<std::size_t>(best)].iterations;
     out.selection_seconds = since(ts0);
     out.seconds = since(t0);
     return out;
@@ -410,6 +414,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   out.result = std::move(full[static_cast<std::size_t>(chosen)].result);
   out.k = sel.candidates[static_cast<std::size_t>(chosen)].k;
   out.em_seconds = full[static_cast<std::size_t>(chosen)].em_seconds;
+  out.em_iterations = full[static_cast<std::size_t>(chosen)].em_iterations;
   out.selection_seconds = since(ts0);
   out.seconds = since(t0);
   return out;

@@ -724,6 +724,22 @@ Eigen::VectorXd SedsProblem::pack(const Gmm& g, const Eigen::MatrixXd& Pin) cons
   return th;
 }
 
+double SedsProblem::flops_per_evaluation(bool gradient) const {
+  const Impl& I = *impl_;
+  const double K = I.K, T = I.T, nf = I.nf, d = I.d, D = I.D, tr = 20.0;  // tr: one exp or log
+  double per_point = 2 * K * nf + 2 * K + K * tr;  // logits, shift and exponentials, the sum
+  double per_comp = D * D * D / 3 + 2 * D * D * D + 4 * D * D;  // Cholesky of Σ, Σ⁻¹, Θ row
+  if (I.obj == Objective::Likelihood) {
+    per_point += tr;                        // log of the sum
+    if (gradient) per_point += 2 * K * nf + K;  // moments of the responsibilities
+  } else {
+    per_point += 2 * K * d * d + 2 * K * d + 3 * d + K;  // A_k x, f, error
+    if (gradient) per_point += 2 * K * d + 2 * K + 2 * K * nf + 2 * K * d * d;  // coefficients, β, moments, Σ h e xᵀ
+  }
+  if (gradient) per_comp += 6 * D * D * D + 10 * d * d * d;  // centred moments, Prec·S2·Prec, backprop
+  return T * per_point + K * per_comp;
+}
+
 double SedsProblem::evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad) {
   if (theta.size() != impl_->n) throw Error("SEDS: parameter vector has the wrong size");
   const double J = impl_->evaluate(theta, grad);

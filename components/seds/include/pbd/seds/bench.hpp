@@ -125,6 +125,7 @@ struct TrainOutcome {
   ModelSelection selection;       ///< the selection curve when K was chosen (empty when k was given)
   int k = 0;                      ///< the K used
   double em_seconds = 0.0;        ///< wall-clock time of the chosen fit's k-means + EM [s]
+  int em_iterations = 0;          ///< EM iterations of the chosen fit
   double selection_seconds = 0.0; ///< wall-clock time of the selection (all candidates, all folds, in parallel) [s]
   double seconds = 0.0;           ///< wall-clock time of the whole call (preprocessing + selection + EM + SEDS) [s]
 };

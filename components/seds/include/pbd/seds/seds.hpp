@@ -194,6 +194,10 @@ public:
   /// Where the cost is not finite (a covariance that is not positive definite, overflow) it returns +inf and
   /// sets *grad to zeros (size num_parameters()), so a solver never reads a stale or unsized gradient.
   double evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad = nullptr);
+  /// Arithmetic of one evaluate() (the flop count benchmarks compare with the machine's peak): multiply-adds count 2,
+  /// exp and log 20 each; the per-point passes plus the per-component work (factorisations, chain rule), no memory
+  /// traffic. With gradient = false only the cost.
+  double flops_per_evaluation(bool gradient = true) const;
   /// c(θ) ≤ 0 (num_constraints() values); if jac != nullptr it receives the m×n Jacobian. Nothing for Parametrised.
   void constraints(const Eigen::VectorXd& theta, Eigen::VectorXd& c, Eigen::MatrixXd* jac = nullptr) const;
   /// max_k λ_max(A_k + A_kᵀ) (Lyapunov: of A_kᵀP + PA_k) at θ — < 0 means globally asymptotically stable.
