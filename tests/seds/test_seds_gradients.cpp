@@ -1,4 +1,5 @@
 // Exact gradients of the SEDS costs and constraints against central finite differences, at random points.
+#include "pbd/seds/ds.hpp"
 #include "pbd/seds/seds.hpp"
 
 #include <gtest/gtest.h>
@@ -240,6 +241,47 @@ TEST(SedsProblem, NonFiniteCostWritesADefinedGradient) {
         EXPECT_TRUE(g.allFinite());
         EXPECT_EQ(g.cwiseAbs().maxCoeff(), 0.0);
       }
+    }
+}
+
+}  // namespace
+
+namespace {
+
+using namespace pbd::seds;
+
+// project_feasible makes any θ stable by changing the A_k only, and leaves a stable A_k alone.
+TEST(SedsProblem, ProjectFeasibleClampsOnlyTheUnstableComponents) {
+  std::mt19937_64 rng(9);
+  const TrainingSet ts = random_data(2, 40, rng);
+  for (auto obj : {Objective::Likelihood, Objective::Mse})
+    for (auto mode : {StabilityMode::Constraint, StabilityMode::Lyapunov}) {
+      SedsProblem p(ts, obj, mode, 3);
+      int unstable_seen = 0;
+      for (int trial = 0; trial < 4; ++trial) {
+        const Eigen::VectorXd th = random_theta(p, rng);
+        const DsModel before = p.to_model(th);
+        const Eigen::VectorXd pr = p.project_feasible(th);
+        const DsModel after = p.to_model(pr);
+        EXPECT_LE(p.stability_margin(pr), -1e-4 * (1 - 1e-6)) << "objective " << static_cast<int>(obj) << " mode "
+                                                                << static_cast<int>(mode);
+        EXPECT_LT((after.P - before.P).norm(), 1e-9);
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_LT((after.mu.col(k) - before.mu.col(k)).norm(), 1e-9);
+          EXPECT_LT((after.sigma[k] - before.sigma[k]).norm(), 1e-6 * (1 + before.sigma[k].norm()));
+          DsModel one = before;  // component k alone: was it stable?
+          one.A = {before.A[k]};
+          one.mu = before.mu.col(k);
+          one.sigma = {before.sigma[k]};
+          one.priors = Eigen::VectorXd::Ones(1);
+          if (stability_margin(one) <= -1e-4) {
+            EXPECT_LT((after.A[k] - before.A[k]).norm(), 1e-6 * (1 + before.A[k].norm())) << "stable A_k changed";
+          } else {
+            ++unstable_seen;
+          }
+        }
+      }
+      EXPECT_GT(unstable_seen, 0);  // the random points do exercise the clamping
     }
 }
 

@@ -294,16 +294,25 @@ TEST(SedsTrain, NoFeasiblePointGivesFailedAndNoModel) {
   o.seds_initialisation = false;
   o.solver = Solver::NloptSlsqp;
   o.max_evaluations = 1;
+  o.repair_infeasible = false;
   const SedsResult r = train_seds(small_sshape(), g, o);
   EXPECT_EQ(r.status, TrainStatus::Failed) << r.message;
   EXPECT_EQ(r.model.k(), 0);
   EXPECT_FALSE(r.message.empty());
-  // With a budget the solver finds the feasible region, or reports the best feasible point.
+  // With the repair (default) the unstable end point, its A_k clamped, is a stable model.
+  o.repair_infeasible = true;
+  const SedsResult rr = train_seds(small_sshape(), g, o);
+  EXPECT_EQ(rr.status, TrainStatus::InfeasibleBestFeasible) << rr.message;
+  expect_stable(rr.model, o.stability);
+  EXPECT_NE(rr.message.find("made stable"), std::string::npos) << rr.message;
+  o.repair_infeasible = false;
+  // With a budget SLSQP finds the feasible region from there, and improves on the (unstable) start.
   o.max_evaluations = 0;
   o.max_iterations = 200;
   const SedsResult r2 = train_seds(small_sshape(), g, o);
-  if (r2.status != TrainStatus::Failed) expect_stable(r2.model, o.stability);
-  else EXPECT_EQ(r2.model.k(), 0);
+  ASSERT_NE(r2.status, TrainStatus::Failed) << r2.message;
+  expect_stable(r2.model, o.stability);
+  EXPECT_LT(r2.final_cost, r2.initial_cost) << r2.message;
 }
 
 TEST(SedsTrain, CancelledByTheCallbackReturnsAStableModel) {
@@ -343,13 +352,9 @@ TEST(SedsTrain, MinorsConstraintFormGivesStableModels) {
         expect_stable(r.model, mode);
         const std::string what = std::string(to_string(s)) + " obj " + std::to_string(static_cast<int>(obj)) +
                                  " mode " + std::to_string(static_cast<int>(mode)) + ": " + r.message;
-        // Known weakness, measured: Ipopt + Minors + Likelihood + Lyapunov on this small set leaves the feasible
-        // set within 10 iterations and its multipliers blow up (dual infeasibility 1e6–1e12), so no iterate
-        // better than the start is feasible; the start (stable) is returned. Everything else must improve.
-        if (s == Solver::Ipopt && obj == Objective::Likelihood && mode == StabilityMode::Lyapunov)
-          EXPECT_LE(r.final_cost, r.initial_cost) << what;
-        else
-          EXPECT_LT(r.final_cost, r.initial_cost) << what;
+        // Every pair must improve on the start, including Ipopt + Minors + Likelihood + Lyapunov, which leaves the
+        // feasible set early on this small set (its end point, or a feasible iterate, is better than the start).
+        EXPECT_LT(r.final_cost, r.initial_cost) << what;
         EXPECT_LT(r.stability_margin, -0.5 * o.margin) << what;
       }
 }
@@ -374,7 +379,7 @@ TEST(SedsTrain, RestartsRunAgainFromTheLastResultAndDoNotGetWorse) {
   o.restarts = 2;
   const SedsResult r2 = train_seds(small_sshape(), small_sshape_gmm(), o);
   EXPECT_EQ(r2.runs, 3);
-  EXPECT_LE(r2.final_cost, r0.final_cost);
+  EXPECT_LT(r2.final_cost, r0.final_cost);  // COBYLA at its budget: the restarts get further
   EXPECT_GT(r2.evaluations, r0.evaluations);
   expect_stable(r2.model, o.stability);
 }

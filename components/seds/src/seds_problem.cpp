@@ -719,6 +719,7 @@ Eigen::VectorXd SedsProblem::pack(const Gmm& g, const Eigen::MatrixXd& Pin) cons
     Eigen::MatrixXd Pm = Pin.size() ? Pin : Eigen::MatrixXd::Identity(d, d);
     if (Pm.rows() != d || Pm.cols() != d) throw Error("SEDS: Lyapunov P must be d×d");
     Pm *= d / Pm.trace();
+    Pm.diagonal().array() -= I.eps;  // decode adds ε back: P0 = QQᵀ + εI = Pm, trace d, so P = Pm exactly
     pack_chol(chol_clamped(Pm, 1e-9), d, th.data() + I.off_Q);
   }
   return th;
@@ -820,6 +821,39 @@ Gmm SedsProblem::to_joint(const Eigen::VectorXd& theta) const {
     }
   }
   return g;
+}
+
+Eigen::VectorXd SedsProblem::project_feasible(const Eigen::VectorXd& theta) const {
+  const Impl& I = *impl_;
+  if (theta.size() != I.n) throw Error("SEDS: parameter vector has the wrong size");
+  if (I.mode == StabilityMode::Parametrised) return theta;
+  const int d = I.d;
+  Gmm g = to_joint(theta);
+  const DsModel m = to_model(theta);
+  const Eigen::MatrixXd P = I.mode == StabilityMode::Lyapunov ? m.P : Eigen::MatrixXd::Identity(d, d);
+  const Eigen::LLT<Eigen::MatrixXd> pl(P);
+  const Eigen::MatrixXd L = pl.matrixL();
+  const Eigen::MatrixXd Linv = L.inverse();
+  const double lam_min = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  const double c = I.margin / (2.0 * lam_min);  // sym(Ã) ≼ −c I  ⇒  AᵀP + PA = 2 L sym(Ã) Lᵀ ≼ −margin I
+  for (int k = 0; k < I.K; ++k) {
+    Eigen::MatrixXd& S = g.covs[k];
+    const Eigen::MatrixXd Sx = S.topLeftCorner(d, d);
+    const Eigen::MatrixXd Sx_inv = Sx.inverse();
+    const Eigen::MatrixXd A = S.bottomLeftCorner(d, d) * Sx_inv;
+    const Eigen::MatrixXd Sr = S.bottomRightCorner(d, d) - A * Sx * A.transpose();  // conditional covariance of ξ̇
+    const Eigen::MatrixXd At = L.transpose() * A * Linv.transpose();
+    const Eigen::MatrixXd B = 0.5 * (At + At.transpose()), W = 0.5 * (At - At.transpose());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(B);
+    const Eigen::VectorXd lam = es.eigenvalues().cwiseMin(-c);
+    const Eigen::MatrixXd At2 = es.eigenvectors() * lam.asDiagonal() * es.eigenvectors().transpose() + W;
+    const Eigen::MatrixXd A2 = Linv.transpose() * At2 * L.transpose();
+    S.bottomLeftCorner(d, d) = A2 * Sx;
+    S.topRightCorner(d, d) = S.bottomLeftCorner(d, d).transpose();
+    S.bottomRightCorner(d, d) = A2 * Sx * A2.transpose() + 0.5 * (Sr + Sr.transpose());
+    g.means.col(k).tail(d) = A2 * g.means.col(k).head(d);
+  }
+  return pack(g, P);
 }
 
 }  // namespace pbd::seds

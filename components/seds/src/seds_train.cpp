@@ -268,6 +268,7 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   t.eval(Eigen::Map<const Eigen::VectorXd>(x.data(), x.size()), nullptr);
   double step = o.initial_step;
   RunOutcome last;
+  bool repaired = false;  // the best feasible point is a run's repaired end point
   for (int run = 0; run <= o.restarts; ++run) {
     if (run > 0) {
       if (t.has_best()) x = t.best();
@@ -284,6 +285,14 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
       last = run_nlopt(t, solver, x, eval_budget, step);
     res.iterations += last.iterations;
     res.runs = run + 1;
+    // A run that ends infeasible (interior-point and SQP iterates need not be stable) is repaired by clamping the
+    // A_k (SedsProblem::project_feasible); the repaired point competes with the best feasible iterate.
+    if (o.repair_infeasible && last.x.size() == x.size() && !(t.violation(last.x) <= t.feasibility_slack())) {
+      const Eigen::VectorXd xr = prob.project_feasible(last.x);
+      const double before = t.best_cost();
+      t.eval(Eigen::Map<const Eigen::VectorXd>(xr.data(), xr.size()), nullptr);
+      if (t.best_cost() < before) repaired = true;
+    }
     if (last.kind == RunOutcome::Stopped || t.cancelled() || t.time_up() || last.kind == RunOutcome::Failed) break;
   }
   res.evaluations = t.evaluations();
@@ -325,7 +334,8 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   } else if (!end_feasible || last.kind == RunOutcome::Failed) {
     res.status = TrainStatus::InfeasibleBestFeasible;
     s << "; the solver " << (last.kind == RunOutcome::Failed ? "failed" : "ended at an infeasible point")
-      << " (violation " << end_violation << "), best feasible iterate returned";
+      << " (violation " << end_violation << "), "
+      << (repaired ? "its end point made stable (A_k clamped) returned" : "best feasible iterate returned");
   } else if (last.kind == RunOutcome::Converged) {
     res.status = TrainStatus::Converged;
   } else {

@@ -127,6 +127,8 @@ struct SedsOptions {
   double cov_regularisation = 1e-6;  ///< ε added to every covariance diagonal (normalised units²); > 0
   double time_limit_s = 0.0;   ///< wall-clock limit for the whole call [s]; 0 = none
   unsigned seed = 1;           ///< seeds NLopt's internal random numbers and the restart jitter
+  bool repair_infeasible = true;  ///< a run that ends at an unstable point: try that point with its A_k clamped
+                               ///< (SedsProblem::project_feasible) as a candidate besides the best feasible iterate
   int lbfgs_memory = 0;        ///< NLopt vector storage: the L-BFGS history (LD_LBFGS, AUGLAG's inner L-BFGS); 0 = NLopt's
                                ///< default
   bool seds_initialisation = true;  ///< apply seds_initial_guess() (gmm.hpp, min_rate = max(1e-3, margin)) to the given GMM
@@ -206,6 +208,11 @@ public:
   DsModel to_model(const Eigen::VectorXd& theta) const;
   /// Joint GMM over [ξ; ξ̇] at θ.
   Gmm to_joint(const Eigen::VectorXd& theta) const;
+  /// The nearest stable point by a change of the A_k only (Constraint/Lyapunov; Parametrised θ is returned as is):
+  /// in the coordinates where V = ‖x̃‖² (x̃ = Lᵀx, P = LLᵀ), the symmetric part of each A_k gets its eigenvalues clamped
+  /// so that λ_max(A_k + A_kᵀ) (or of A_kᵀP + P A_k) ≤ −margin; the rotation (skew) part, the gating and, for the
+  /// likelihood, the conditional covariance of ξ̇ given ξ are kept. The trainer uses it when a solver ends infeasible.
+  Eigen::VectorXd project_feasible(const Eigen::VectorXd& theta) const;
 
 private:
   struct Impl;
