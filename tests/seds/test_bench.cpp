@@ -26,6 +26,7 @@ TrainConfig quick_config(int k = 2) {
   TrainConfig c;
   c.k = k;
   c.seds.solver = Solver::NloptSlsqp;
+  c.seds.stability = StabilityMode::Constraint;
   c.seds.max_iterations = 150;
   c.em_restarts = 1;
   c.seed = 3;

@@ -87,7 +87,7 @@ ModelFile model_file(const TrainOutcome& out, const TrainConfig& c, const Metric
   t.k = out.k;
   t.seed = c.seed;
   t.objective = to_string(c.seds.objective);
-  t.stability = to_string(c.seds.stability);
+  t.stability = to_string(out.result.model.k() > 0 ? out.result.model.stability : c.seds.stability);
   t.solver = out.result.solver.empty() ? f.model.solver : out.result.solver;
   t.preprocessing = out.training.preprocessing;
   const SedsOptions& s = c.seds;

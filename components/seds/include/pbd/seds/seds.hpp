@@ -73,9 +73,11 @@ namespace pbd::seds {
 
 /// Optimisation back end.
 enum class Solver {
-  Auto,              ///< NLopt SLSQP (Constraint, Lyapunov) / NLopt L-BFGS (Parametrised): fastest and best
+  Auto,              ///< NLopt L-BFGS (Parametrised) / NLopt SLSQP (Constraint, Lyapunov): fastest and best
                      ///< measured; Ipopt (L-BFGS Hessian), either constraint form, was 2–9× slower and
-                     ///< stopped at its iteration cap, mostly at worse costs (table above)
+                     ///< stopped at its iteration cap, mostly at worse costs (table above). SLSQP's own dense
+                     ///< work grows as n³ in the number of parameters (2-D K = 6: half of a fit's instructions;
+                     ///< 3-D K = 8: most of them), L-BFGS's as n·evaluations.
   Ipopt,             ///< Ipopt interior point, exact gradients, limited-memory (L-BFGS) Hessian
   NloptSlsqp,        ///< NLopt LD_SLSQP (sequential quadratic programming, gradients)
   NloptMma,          ///< NLopt LD_MMA (method of moving asymptotes, gradients)
@@ -111,12 +113,14 @@ Solver solver_from_string(const std::string& name);
 /// Options of train_seds(). All lengths/velocities are in normalised units (see types.hpp).
 struct SedsOptions {
   Objective objective = Objective::Likelihood;    ///< cost to minimise
-  StabilityMode stability = StabilityMode::Constraint;  ///< how stability is imposed
+  StabilityMode stability = StabilityMode::Parametrised;  ///< how stability is imposed (default by measurement:
+                                                  ///< docs/benchmarks.md, "Defaults by measurement")
   ConstraintForm constraint_form = ConstraintForm::Eigenvalue;  ///< constraint form for Constraint/Lyapunov
   Solver solver = Solver::Auto;                   ///< back end (see Solver)
   int max_iterations = 1000;   ///< per run; Ipopt iterations; NLopt (no iteration notion): objective evaluations. ≥ 1
   int max_evaluations = 0;     ///< per run, objective evaluations; 0 = automatic (derivative-free: 50·max_iterations)
-  double tolerance = 1e-7;     ///< relative cost tolerance (NLopt ftol_rel; Ipopt tol); > 0
+  double tolerance = 1e-6;     ///< relative cost tolerance (NLopt ftol_rel; Ipopt tol); > 0 (1e-7 cost 10–60 % more
+                               ///< evaluations for no better held-out error: measured)
   double xtol_rel = 1e-9;      ///< NLopt relative parameter tolerance; ≥ 0
   double constraint_tolerance = 1e-8;  ///< allowed constraint violation at the solver level (NLopt tol, Ipopt constr_viol_tol); ≥ 0
   double initial_step = 0.0;   ///< NLopt initial step (report §7.5) on every parameter; 0 = NLopt's heuristic
