@@ -420,7 +420,9 @@ TEST(SedsTrain, LikelihoodModelVelocityErrorIsBoundedForEachDefaultSolver) {
     // No component has collapsed (a softmax prior is always > 0: the bound is what says "used"). Measured: the
     // parametrised default keeps every prior ≥ 0.18 here; SLSQP in the constraint mode lets one component die
     // (prior ~1e-6), which leaves a valid model with one component fewer (its error is bounded below as well).
-    if (mode == StabilityMode::Parametrised) EXPECT_GT(r.model.priors.minCoeff(), 0.05) << r.model.priors.transpose();
+    if (mode == StabilityMode::Parametrised) {
+      EXPECT_GT(r.model.priors.minCoeff(), 0.05) << r.model.priors.transpose();
+    }
     EXPECT_LT(rel_vrmse(r.model, ts), 0.35) << r.solver << ": " << r.message;
   }
 }
