@@ -40,7 +40,8 @@ DemoSet load_demos(const std::vector<std::string>& paths);
 struct ShapingConfig {
   double max_speed_factor = 1.5;     ///< max_speed = factor × v_ref; 0 = no speed limit; > onset_factor otherwise
   double onset_factor = 1.0;         ///< speed_onset = factor × v_ref: the learned speed is kept up to there; > 0
-  double min_rate_factor = 8.0;      ///< min_rate = factor / T_ref [1/s]; 0 = no speed floor
+  double min_rate_factor = 4.0;      ///< min_rate = factor / T_ref [1/s]; 0 = no speed floor (4: every HelloWorld test
+                                     ///< reproduction arrives within 2 T; 8 raised Vrmse 4 %, 0 left 3 of 21 short)
   double rate_radius_factor = 0.2;   ///< rate_radius = factor × r_ref; > 0 when min_rate_factor > 0
 };
 
