@@ -9,6 +9,7 @@
 #include <IpTNLP.hpp>
 
 #include <cmath>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -170,6 +171,10 @@ RunOutcome run_ipopt(Tracker& tracker, const Eigen::VectorXd& x0, int max_iterat
   Ipopt::SmartPtr<SedsTnlp> nlp = new SedsTnlp(tracker, x0);
   Ipopt::ApplicationReturnStatus st;
   try {
+    // Ipopt 3.11's MUMPS interface keeps global state: candidates trained in parallel (train_motion) run their
+    // Ipopt solves one at a time.
+    static std::mutex ipopt_mutex;
+    const std::lock_guard<std::mutex> lock(ipopt_mutex);
     st = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
   } catch (const std::exception& e) {
     out.message = std::string("ipopt: exception: ") + e.what();

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <random>
 #include <sstream>
 
@@ -256,7 +257,11 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   res.initial_cost = prob.evaluate(x);
   if (!std::isfinite(res.initial_cost))
     throw Error("SEDS: the cost is not finite at the initial GMM (degenerate covariance?)");
-  nlopt_srand(o.seed);
+  {
+    static std::mutex srand_mutex;  // NLopt's generator is global; fits may run on several threads (train_motion)
+    const std::lock_guard<std::mutex> lock(srand_mutex);
+    nlopt_srand(o.seed);
+  }
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> N01;
 

@@ -23,11 +23,17 @@
 //  * Parametrised: λ_max(A_k + A_kᵀ) = −2(λ_min(M Mᵀ) + ε_A) ≤ −δ by construction (ε_A = δ/2); no constraints.
 //  * Lyapunov:     c_k = λ_max(A_kᵀ P + P A_k) + δ ≤ 0; V(x̃) = x̃ᵀ P x̃.
 //
-// Measured (synthetic S-shape, 7 demos × 1000 points, 2-D, K = 6, 500 evaluations, on a shared 2-core machine
-// under load, process CPU time): likelihood SLSQP 0.75 s, Parametrised L-BFGS 0.69 s; MSE SLSQP 0.74 s,
-// L-BFGS 0.82 s; K = 4 likelihood 0.31 s. One cost+gradient pass over 7000 points ≈ 1 ms before the
-// feature-GEMM rewrite (18.7 M instructions per pass averaged over lik/MSE × Constraint/Parametrised, K = 6,
-// callgrind), 9.7 M after.
+// Cost+gradient pass: for d = 2 and 3 one fused pass over the points with fixed-size inner loops (logits, softmax,
+// moments; for MSE also A_k x, the error and Σ h e xᵀ), for other d two GEMMs over precomputed data features; then
+// the per-component chain rule. Arithmetic per pass: flops_per_evaluation(); instruction counts and the end-to-end
+// figures (callgrind, before/after) are in docs/benchmarks.md.
+// Defaults, measured on HelloWorld (split 4/3, K by cross-validation; docs/benchmarks.md "Defaults by measurement"):
+// likelihood, Parametrised, Solver::Auto = NLopt L-BFGS — the lowest held-out SEA with held-out Vrmse as good as any
+// constrained SLSQP variant, and 3–15× faster (no dense O(n³) work per iteration). Known weakness of L-BFGS on the
+// parametrised MSE problem: on a system with a strong local swirl it stopped at J 3.2e-3 where SLSQP on the same
+// parametrisation reached 5.5e-6 (tests: SedsTrain.LearnsAKnownNonlinearSystem...; the constraint mode is used there).
+// A run that ends at an unstable point gets its A_k clamped (project_feasible); that point competes with the best
+// feasible iterate (SedsOptions::repair_infeasible).
 // Stability constraint forms (SedsOptions::constraint_form; Constraint and Lyapunov modes), B_k as above + δI:
 //  * Eigenvalue (default): K constraints λ_max(B_k) ≤ 0 — non-smooth where the top eigenvalue is repeated
 //    (the SEDS initial guess makes every A_k diagonal, often with near-equal entries).
@@ -54,10 +60,10 @@
 // options made the difference (μ₀ = 0.1 kept it 100+ iterations at μ = 0.1 with 7–10 backtracks each). Also tried
 // (S lik K=4, 1000 iterations): L-BFGS history 50 J −5.14 in 10 s; adaptive μ −4.35; no NLP scaling with
 // μ₀ = 1e-4 −4.25; SR1 updates −3.79. SLSQP with Minors: the same costs as with Eigenvalue (−4.406, −5.418,
-// MSE 0.003546) except C lik K=6 −6.512 (another local minimum). So Solver::Auto stays SLSQP and the default
-// form stays Eigenvalue; Ipopt (quasi-Newton only: no dense BFGS in Ipopt 3.11) converges too slowly here.
-// Known weakness: Ipopt + Minors + Likelihood + Lyapunov can lose feasibility in its first iterations and
-// blow up its multipliers on small data sets (the stable start is then returned).
+// MSE 0.003546) except C lik K=6 −6.512 (another local minimum). So the constrained modes keep SLSQP and the
+// Eigenvalue form; Ipopt (quasi-Newton only: no dense BFGS in Ipopt 3.11) converges too slowly here.
+// Ipopt + Minors + Likelihood + Lyapunov can lose feasibility in its first iterations on small data sets; the
+// repair of its end point (project_feasible) or a feasible iterate then still improves on the start.
 #pragma once
 
 #include "pbd/seds/gmm.hpp"
