@@ -134,8 +134,8 @@ std::string selection_markdown(const ModelSelection& sel, const std::string& uni
   if (!sel.note.empty()) o << " — " << sel.note;
   o << ":\n\n";
   if (cv) {
-    o << "| stability | K | held-out Vrmse [" << u << "/s] | held-out SEA [" << u << "²] | held-out reached | train cost | time [s] "
-      << "| status |\n|---|---|---|---|---|---|---|---|\n";
+    o << "| stability | K | held-out Vrmse [" << u << "/s] | held-out SEA [" << u << "²] | held-out reached | full fit Vrmse ["
+      << u << "/s] | train cost | time [s] | status |\n|---|---|---|---|---|---|---|---|---|\n";
   } else {
     o << "| stability | K | BIC | time [s] | status |\n|---|---|---|---|---|\n";
   }
@@ -144,8 +144,8 @@ std::string selection_markdown(const ModelSelection& sel, const std::string& uni
     const std::string mark = static_cast<int>(i) == sel.chosen ? " ◀" : "";
     o << "| " << to_string(cd.stability) << " | " << cd.k << mark << " | ";
     if (cv)
-      o << num(cd.heldout_vrmse) << " | " << num(cd.heldout_sea) << " | " << cd.heldout_reached << " | " << num(cd.train_cost, 6)
-        << " | ";
+      o << num(cd.heldout_vrmse) << " | " << num(cd.heldout_sea) << " | " << cd.heldout_reached << " | " << num(cd.train_vrmse)
+        << " | " << num(cd.train_cost, 6) << " | ";
     else
       o << num(cd.criterion, 7) << " | ";
     o << num(cd.seconds, 3) << " | " << cd.status << " |\n";

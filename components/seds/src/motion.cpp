@@ -107,6 +107,17 @@ struct HeldOut {
   int demos = 0, reached = 0;
 };
 
+// Velocity errors only (no reproductions).
+HeldOut score_velocities(const DsModel& m, const DemoSet& demos) {
+  HeldOut h;
+  const DsEvaluator ds(m);
+  for (const Demo& d : demos.demos) {
+    h.sq += (ds.velocities(d.pos) - d.vel).squaredNorm();
+    h.points += d.pos.cols();
+  }
+  return h;
+}
+
 HeldOut score(const DsModel& m, const DemoSet& heldout) {
   HeldOut h;
   const DsEvaluator ds(m);
@@ -365,6 +376,15 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   for (std::size_t ti = 0; ti < tasks.size(); ++ti) cand_seconds[static_cast<std::size_t>(tasks[ti].cand)] += task_seconds[ti];
 
   // The curve, then the choice: per mode the smallest K within (1 + tol) of that mode's best; then the best mode.
+  double rms_speed = 0.0;  // of the training demos: the scale of "clearly worse" in the local-minimum guard below
+  {
+    long n = 0;
+    for (const Demo& dm : out.prepared.demos) {
+      rms_speed += dm.vel.squaredNorm();
+      n += dm.vel.cols();
+    }
+    rms_speed = n > 0 ? std::sqrt(rms_speed / static_cast<double>(n)) : 0.0;
+  }
   for (int i = 0; i < nc; ++i) {
     Candidate& cd = sel.candidates[static_cast<std::size_t>(i)];
     const Fit& f = full[static_cast<std::size_t>(i)];
@@ -386,6 +406,15 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     cd.heldout_sea = h.demos > 0 ? h.sea / h.demos : std::numeric_limits<double>::infinity();
     cd.heldout_reached = h.reached;
     cd.criterion = c.criterion == SelectionCriterion::Sea ? cd.heldout_sea : cd.heldout_vrmse;
+    if (cd.ok) {
+      // The full fit on the demos it saw must do at least as well as the fold fits on demos they did not see.
+      const HeldOut own = score_velocities(f.result.model, out.prepared);
+      cd.train_vrmse = own.points > 0 ? std::sqrt(own.sq / static_cast<double>(own.points)) : 0.0;
+      if (cd.train_vrmse > 1.25 * cd.heldout_vrmse && cd.train_vrmse - cd.heldout_vrmse > 0.1 * rms_speed) {
+        cd.ok = false;
+        cd.status += "; not chosen: its fit on all demos has a larger error on them than the folds on unseen demos";
+      }
+    }
     if (!cd.ok || !std::isfinite(cd.criterion)) cd.criterion = std::numeric_limits<double>::infinity();
   }
   int chosen = -1;

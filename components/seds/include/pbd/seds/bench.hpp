@@ -77,6 +77,10 @@ struct Candidate {
   double heldout_sea = 0.0;       ///< cross-validation: mean swept error area per held-out demo [unit²]
   int heldout_reached = 0;        ///< cross-validation: held-out reproductions that reached the target in time
   double train_cost = 0.0;        ///< SEDS cost J of the fit on all training demos
+  double train_vrmse = 0.0;       ///< cross-validation: that fit's Vrmse on the demos it was fitted to [unit/s]; a
+                                  ///< candidate whose full fit does worse there than its fold fits on unseen demos
+                                  ///< (train_vrmse > 1.25 × heldout_vrmse, and by more than 10 % of the demos' RMS
+                                  ///< speed) landed in a poor local minimum: not chosen
   double seconds = 0.0;           ///< wall-clock time of this candidate's fits (all folds and the full fit) [s]
   std::string status;             ///< status of the full fit (to_string(TrainStatus)), or the error
   bool ok = false;                ///< the full fit gave a model (and, for cross-validation, every fold did)
