@@ -347,14 +347,24 @@ TEST(TrainMotion, ShapingFollowsTheDemonstrations) {
   c.onset_factor = 1.25;
   c.min_rate_factor = 6.0;
   c.rate_radius_factor = 0.25;
+  c.approach_rate_factor = 0.5;
   const VelocityShaping s = default_shaping(demos, target, Eigen::MatrixXd(), c);
   EXPECT_NEAR(s.max_speed, 2.0 * v_ref, 1e-12);
   EXPECT_NEAR(s.speed_onset, 1.25 * v_ref, 1e-12);
-  EXPECT_NEAR(s.min_rate, 6.0 / 4.0, 1e-12);
+  EXPECT_NEAR(s.min_rate, 6.0 / 4.0, 1e-12);  // every demo lasts 4 s: the lower quartile too
   EXPECT_NEAR(s.rate_radius, 0.25 * r0[1], 1e-12);
+  EXPECT_NEAR(s.approach_rate, 0.5 / 4.0, 1e-12);
+  // demos of different durations (4, 6, 8 s): T_ref is their lower quartile, 5 s
+  {
+    DemoSet longer = demos;
+    for (std::size_t i = 0; i < longer.demos.size(); ++i)
+      for (double& t : longer.demos[i].t) t *= 1.0 + 0.5 * static_cast<double>(i);
+    EXPECT_NEAR(default_shaping(longer, target, Eigen::MatrixXd(), c).min_rate, 6.0 / 5.0, 1e-12);
+  }
   // switched off part by part
   c.max_speed_factor = 0;
   c.min_rate_factor = 0;
+  c.approach_rate_factor = 0;
   EXPECT_EQ(default_shaping(demos, target, Eigen::MatrixXd(), c), VelocityShaping{});
   // bad factors are errors naming them, before any training
   TrainConfig bad = quick_config(1);

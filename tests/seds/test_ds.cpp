@@ -224,6 +224,7 @@ VelocityShaping some_shaping() {
   s.speed_onset = 100.0;
   s.min_rate = 1.0;      // 1/s
   s.rate_radius = 10.0;  // mm
+  s.approach_rate = 0.5;  // 1/s
   return s;
 }
 
@@ -236,6 +237,7 @@ TEST(DsShaping, SpeedIsBoundedEverywhereAndTheLyapunovFunctionStillDecreases) {
   DsModel raw_model = m;
   m.shaping = some_shaping();
   m.shaping.min_rate = 0.0;  // the speed limit alone first
+  m.shaping.approach_rate = 0.0;
   const DsEvaluator ds(m), raw(raw_model);
   std::mt19937_64 rng(17);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -360,4 +362,42 @@ TEST(DsShaping, InvalidShapingIsRefused) {
   EXPECT_FALSE(ds.set_shaping(s));
   EXPECT_EQ(ds.shaping(), some_shaping());
   EXPECT_TRUE(ds.set_shaping(VelocityShaping{}));
+}
+
+// The approach term: a flow that circles the target (a linear spiral with a weak radial part) is given the radial
+// pull it lacks, so the distance shrinks at least at the approach rate, r(t) ≤ r₀ e^{−ρ_a t}; V still decreases.
+TEST(DsShaping, ApproachRateBoundsTheTimeOfASpiral) {
+  DsModel m;
+  m.d = 2;
+  m.priors = Eigen::VectorXd::Ones(1);
+  m.mu = Eigen::MatrixXd::Zero(2, 1);
+  m.sigma = {Eigen::Matrix2d::Identity()};
+  Eigen::Matrix2d A;
+  A << -0.01, -3.0, 3.0, -0.01;  // circles at 3 rad/s, approaches at 0.01/s
+  m.A = {A};
+  m.target = Eigen::Vector2d(1.0, 2.0);
+  m.scale = 10.0;
+  const DsEvaluator learned(m);
+  m.shaping.approach_rate = 0.8;
+  const DsEvaluator ds(m);
+  const Eigen::Vector2d x0 = m.target + Eigen::Vector2d(20.0, 0.0);
+  ReproduceOptions o;
+  o.dt = 0.002;
+  o.max_time = 10.0;
+  const Trajectory slow = reproduce(learned, x0, o), tr = reproduce(ds, x0, o);
+  EXPECT_GT((slow.x.rightCols(1) - m.target).norm(), 0.8 * 20.0);  // the learned spiral is still far out
+  for (Eigen::Index j = 0; j < tr.x.cols(); ++j) {
+    const double r = (tr.x.col(j) - m.target).norm();
+    EXPECT_LE(r, 20.0 * std::exp(-0.8 * tr.t[static_cast<std::size_t>(j)]) * (1 + 1e-6)) << "t = " << tr.t[static_cast<std::size_t>(j)];
+    if (j == 0) continue;
+    EXPECT_LT(r, (tr.x.col(j - 1) - m.target).norm());
+  }
+  // it only adds what is missing: a flow that already heads in fast enough is left alone
+  Eigen::Matrix2d fast;
+  fast << -2.0, 0.0, 0.0, -2.0;
+  m.A = {fast};
+  const DsEvaluator straight(m);
+  m.shaping = VelocityShaping{};
+  const DsEvaluator plain(m);
+  EXPECT_EQ(straight(x0), plain(x0));
 }

@@ -47,6 +47,7 @@ DsModel model(int d, int K, std::uint64_t seed) {
   m.shaping.speed_onset = 1.0;
   m.shaping.min_rate = 2.0;
   m.shaping.rate_radius = 0.5;
+  m.shaping.approach_rate = 1.5;
   return m;
 }
 

@@ -43,6 +43,7 @@ ModelFile sample(int d, int K) {
   m.shaping.rate_radius = 0.125 / 3.0;
   m.shaping.max_speed = 2.5;
   m.shaping.speed_onset = 1.0 / 7.0;
+  m.shaping.approach_rate = 0.3;
   f.training.k = K;
   f.training.seed = 18446744073709551615ull;
   f.training.objective = "mse";

@@ -101,7 +101,8 @@ ModelFile model_file(const TrainOutcome& out, const TrainConfig& c, const Metric
                {"em_restarts", std::to_string(c.em_restarts)},
                {"shaping_factors", "max_speed " + num(c.shaping.max_speed_factor, 6) + ", onset " + num(c.shaping.onset_factor, 6) +
                                        ", min_rate " + num(c.shaping.min_rate_factor, 6) + ", rate_radius " +
-                                       num(c.shaping.rate_radius_factor, 6)},
+                                       num(c.shaping.rate_radius_factor, 6) + ", approach_rate " +
+                                       num(c.shaping.approach_rate_factor, 6)},
                {"max_iterations", std::to_string(s.max_iterations)},
                {"restarts", std::to_string(s.restarts)},
                {"tolerance", num(s.tolerance, 6)},

@@ -62,7 +62,7 @@ std::string check_shaping(const VelocityShaping& s) {
     return true;
   };
   if (!field("min_rate", s.min_rate) || !field("rate_radius", s.rate_radius) || !field("max_speed", s.max_speed) ||
-      !field("speed_onset", s.speed_onset))
+      !field("speed_onset", s.speed_onset) || !field("approach_rate", s.approach_rate))
     return os.str();
   if (s.min_rate > 0 && !(s.rate_radius > 0)) {
     os << "shaping.rate_radius = " << s.rate_radius << " must be > 0 when min_rate (" << s.min_rate << ") is set";
@@ -135,8 +135,9 @@ bool DsEvaluator::set_target(const Eigen::Ref<const Eigen::VectorXd>& t) {
 }
 
 bool DsEvaluator::set_shaping(const VelocityShaping& s) {
-  if (!(s.min_rate >= 0 && s.rate_radius >= 0 && s.max_speed >= 0 && s.speed_onset >= 0 && std::isfinite(s.min_rate) &&
-        std::isfinite(s.rate_radius) && std::isfinite(s.max_speed) && std::isfinite(s.speed_onset)))
+  if (!(s.min_rate >= 0 && s.rate_radius >= 0 && s.max_speed >= 0 && s.speed_onset >= 0 && s.approach_rate >= 0 &&
+        std::isfinite(s.min_rate) && std::isfinite(s.rate_radius) && std::isfinite(s.max_speed) &&
+        std::isfinite(s.speed_onset) && std::isfinite(s.approach_rate)))
     return false;
   if (s.min_rate > 0 && !(s.rate_radius > 0)) return false;
   if (s.max_speed > 0 && !(s.speed_onset > 0 && s.speed_onset < s.max_speed)) return false;
@@ -247,6 +248,38 @@ void DsEvaluator::shaped(const double* xp, double* out, double* Jp) const {
         }
       }
       f *= b;
+    }
+  }
+  if (sh.approach_rate > 0) {
+    Vec Pe(d);
+    if (with_p_) Pe.noalias() = P_ * e;
+    else Pe = e;
+    const double r2 = e.dot(Pe);
+    if (r2 > 0 && std::isfinite(r2)) {
+      // −ṙ/r = g/r² with g = −eᵀP F; add −c e, c = smooth max(0, z), z = ρ_a − g/r² (blend width w = ρ_a/4).
+      const double g = -Pe.dot(f), z = sh.approach_rate - g / r2, w = 0.25 * sh.approach_rate;
+      double c = 0.0, dc = 0.0;
+      if (z >= w) {
+        c = z;
+        dc = 1.0;
+      } else if (z > -w) {
+        c = (z + w) * (z + w) / (4.0 * w);
+        dc = (z + w) / (2.0 * w);
+      }
+      if (c > 0) {
+        if (WithJacobian) {
+          // ∇z = −∇g/r² + 2 g Pe/r⁴, ∇g = −(P F + J_Fᵀ P e); J ← J − c I − e (c' ∇z)ᵀ.
+          Vec grad_z(d);
+          if (with_p_) grad_z.noalias() = P_ * f;
+          else grad_z = f;
+          grad_z.noalias() += J.transpose() * Pe;  // = −∇g
+          grad_z *= 1.0 / r2;
+          grad_z += (2.0 * g / (r2 * r2)) * Pe;
+          J.diagonal().array() -= c;
+          J.noalias() -= (dc * e) * grad_z.transpose();
+        }
+        f -= c * e;
+      }
     }
   }
   if (sh.max_speed > 0) {

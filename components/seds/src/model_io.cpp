@@ -162,6 +162,7 @@ std::string format_model(const ModelFile& f) {
   e << YAML::Key << "rate_radius" << YAML::Value << dstr(m.shaping.rate_radius);
   e << YAML::Key << "max_speed" << YAML::Value << dstr(m.shaping.max_speed);
   e << YAML::Key << "speed_onset" << YAML::Value << dstr(m.shaping.speed_onset);
+  e << YAML::Key << "approach_rate" << YAML::Value << dstr(m.shaping.approach_rate);
   e << YAML::EndMap;
   const TrainingInfo& t = f.training;
   e << YAML::Key << "training" << YAML::Value << YAML::BeginMap;
@@ -242,12 +243,14 @@ ModelFile parse_model(const std::string& text, const std::string& src) {
   else m.P = Eigen::MatrixXd::Identity(m.d, m.d);
   if (const YAML::Node sh = root["shaping"]) {
     if (version < 2) c.fail(sh, "shaping", "is a version-2 key, the file says version " + std::to_string(version));
-    if (!sh.IsMap()) c.fail(sh, "shaping", "expected a mapping with min_rate, rate_radius, max_speed, speed_onset");
+    if (!sh.IsMap()) c.fail(sh, "shaping", "expected a mapping with min_rate, rate_radius, max_speed, speed_onset, approach_rate");
     for (const auto& kv : sh) {
       const std::string key = kv.first.Scalar();
       double* dst = key == "min_rate" ? &m.shaping.min_rate : key == "rate_radius" ? &m.shaping.rate_radius
-                    : key == "max_speed" ? &m.shaping.max_speed : key == "speed_onset" ? &m.shaping.speed_onset : nullptr;
-      if (!dst) c.fail(kv.first, "shaping." + key, "unknown key (min_rate, rate_radius, max_speed, speed_onset)");
+                    : key == "max_speed" ? &m.shaping.max_speed : key == "speed_onset" ? &m.shaping.speed_onset
+                    : key == "approach_rate" ? &m.shaping.approach_rate : nullptr;
+      if (!dst)
+        c.fail(kv.first, "shaping." + key, "unknown key (min_rate, rate_radius, max_speed, speed_onset, approach_rate)");
       *dst = c.num(kv.second, "shaping." + key);
     }
     const std::string bad = check_shaping(m.shaping);

@@ -162,6 +162,8 @@ VelocityShaping default_shaping(const DemoSet& prepared, const Eigen::VectorXd& 
   if (!(c.min_rate_factor >= 0) || !std::isfinite(c.min_rate_factor)) bad("min_rate_factor", c.min_rate_factor, ">= 0");
   if (c.min_rate_factor > 0 && !(c.rate_radius_factor > 0 && std::isfinite(c.rate_radius_factor)))
     bad("rate_radius_factor", c.rate_radius_factor, "> 0 when min_rate_factor > 0");
+  if (!(c.approach_rate_factor >= 0) || !std::isfinite(c.approach_rate_factor))
+    bad("approach_rate_factor", c.approach_rate_factor, ">= 0");
   const auto median = [](std::vector<double> v) {
     if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
@@ -186,11 +188,21 @@ VelocityShaping default_shaping(const DemoSet& prepared, const Eigen::VectorXd& 
     s.max_speed = c.max_speed_factor * v_ref;
     s.speed_onset = c.onset_factor * v_ref;
   }
-  const double T = median(durations), r = median(starts);
+  // T_ref: the lower quartile of the durations (demos of one motion differ; a short demo must arrive in 2 of its
+  // own durations too, and the quartile ignores a fragment), r_ref: the median start distance.
+  const auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const double pos = q * static_cast<double>(v.size() - 1);
+    const std::size_t i = static_cast<std::size_t>(pos);
+    return i + 1 < v.size() ? v[i] + (pos - static_cast<double>(i)) * (v[i + 1] - v[i]) : v[i];
+  };
+  const double T = quantile(durations, 0.25), r = median(starts);
   if (c.min_rate_factor > 0 && T > 0 && r > 0) {
     s.min_rate = c.min_rate_factor / T;
     s.rate_radius = c.rate_radius_factor * r;
   }
+  if (c.approach_rate_factor > 0 && T > 0) s.approach_rate = c.approach_rate_factor / T;
   return s;
 }
 

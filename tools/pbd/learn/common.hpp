@@ -21,7 +21,7 @@ inline const std::set<std::string>& training_option_names() {
                                        "--select", "--criterion", "--k-tolerance", "--folds", "--threads", "--max-points", "--em-tol",
                                        // shaping of the trained model (pbd::seds::ShapingConfig)
                                        "--max-speed-factor", "--speed-onset-factor", "--min-rate-factor",
-                                       "--rate-radius-factor",
+                                       "--rate-radius-factor", "--approach-rate-factor",
                                        // preprocessing (pbd::seds::PreprocessOptions)
                                        "--velocity",   "--sg-window", "--sg-order",  "--trim",     "--resample",
                                        "--resample-mode", "--target", "--scale",     "--end-tolerance", "--subsample"};
@@ -43,7 +43,8 @@ inline const char* training_usage() {
          "  Shaping of the executed field (pbd::seds::ShapingConfig; stored in the model): [--max-speed-factor F]\n"
          "         [--speed-onset-factor F] (speed limit F × the demos' 99th-percentile speed, 0 = none) [--min-rate-factor F]\n"
          "         [--rate-radius-factor F] (speed floor: rate F / the demos' median duration within F × their start\n"
-         "         distance of the target, 0 = none) [--no-shaping]\n"
+         "         distance of the target, 0 = none) [--approach-rate-factor F] (distance to the target shrinks at\n"
+         "         least at rate F / the demos' median duration, 0 = none) [--no-shaping]\n"
          "  Preprocessing (pbd::seds::preprocess): [--velocity fd|sg|recorded] [--sg-window N] [--sg-order N] [--sg-smooth]\n"
          "         [--trim FRACTION] [--resample N[:time|:arclength]] [--resample-mode time|arclength] [--target x,y,..]\n"
          "         [--scale rms|max|none|VALUE] [--end-tolerance FRACTION] [--no-end-check] [--shift-to-target]\n"

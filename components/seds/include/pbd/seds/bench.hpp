@@ -35,14 +35,17 @@ DemoSet load_demos(const std::vector<std::string>& paths);
 
 /// How `train_motion` sets the model's VelocityShaping (types.hpp) from the demonstrations it trained on (after
 /// preprocessing, original units). Reference speed v_ref: the largest over demos of each demo's 99th-percentile
-/// speed; reference duration T_ref and start distance r_ref: the medians over demos of the duration and of
-/// ‖x(0) − target‖_P.
+/// speed; reference duration T_ref: the lower quartile of the demos' durations; start distance r_ref: the median
+/// of ‖x(0) − target‖_P.
 struct ShapingConfig {
   double max_speed_factor = 1.5;     ///< max_speed = factor × v_ref; 0 = no speed limit; > onset_factor otherwise
   double onset_factor = 1.0;         ///< speed_onset = factor × v_ref: the learned speed is kept up to there; > 0
   double min_rate_factor = 4.0;      ///< min_rate = factor / T_ref [1/s]; 0 = no speed floor (4: every HelloWorld test
                                      ///< reproduction arrives within 2 T; 8 raised Vrmse 4 %, 0 left 3 of 21 short)
   double rate_radius_factor = 0.2;   ///< rate_radius = factor × r_ref; > 0 when min_rate_factor > 0
+  double approach_rate_factor = 0.0; ///< approach_rate = factor / T_ref [1/s]; 0 = no approach term (measured: 1 raised
+                                     ///< HelloWorld test Vrmse 6 % and SEA 8 % with no arrival gained; ≥ 2.3 guarantees
+                                     ///< 1 % of the start distance in 2 T_ref from anywhere the speed limit allows)
 };
 
 /// The shaping `train_motion` gives a model trained on `prepared` (prepare_demos output, original units) with

@@ -5,7 +5,7 @@
 //   name, d, k, units, frame, scale, target [d], objective (likelihood|mse),
 //   stability (constraint|parametrised|lyapunov), solver, stability_margin,
 //   priors [K], components: [{mu: [d], sigma: [[row]...], A: [[row]...]}...], P: [[row]...],
-//   shaping: {min_rate, rate_radius, max_speed, speed_onset}          (version 2; types.hpp: VelocityShaping)
+//   shaping: {min_rate, rate_radius, max_speed, speed_onset, approach_rate}   (version 2; types.hpp: VelocityShaping)
 //   training: {k, seed, objective, stability, solver, preprocessing, options: {string: string}},
 //   metrics: {name: number}
 //

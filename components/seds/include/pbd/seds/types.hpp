@@ -76,15 +76,21 @@ enum class StabilityMode {
   Lyapunov         ///< learned V = x̃ᵀ P x̃, P ≻ 0, constraints A_kᵀ P + P A_k ≺ 0
 };
 
-/// How the DS evaluator shapes the learned field f into the executed one, ẋ = σ(x) · b(x) · f(x), with two positive
-/// scalar factors (so V = eᵀP e, e = x − target, still decreases along every trajectory: the stability proof is
-/// unchanged, and the paths are those of f, only travelled at another speed). Original units; 0 switches a part off.
+/// How the DS evaluator shapes the learned field f into the executed one, ẋ = σ(x) · (b(x) · f(x) − c(x) · e), with
+/// two positive scalar factors and an approach term, e = x − target (V = eᵀP e still decreases along every trajectory,
+/// faster than with f: the stability proof is unchanged; where c = 0 the paths are those of f, only travelled at
+/// another speed). Original units; 0 switches a part off.
 ///  * b ≥ 1, the speed floor (minimum rate): wherever the learned field is slower than
 ///    v_min(r) = ρ · rR/√(r² + R²), r = ‖e‖_P, it is sped up to it — a rate ρ near the target (r ≪ R), a speed ρR
 ///    far from it. Where the demonstrations paused or turned back (zero velocity away from the target, which a
 ///    first-order DS turns into a stall) the motion goes on, and it does not crawl at the end: along a path that
 ///    heads for the target (cos∠(ẋ, −e) ≥ c) it arrives within ε in t ≤ ((r₀ − ε)/(ρR) + ln(r₀/ε)/ρ)/c. The bench
 ///    checks arrival on every demonstration (metrics.hpp: reach). A smooth max (C¹) joins 1 and v_min/‖f‖.
+///  * the approach term −c(x)·e, c ≥ 0 (not a scalar factor, but it only makes V fall faster): wherever b·f
+///    approaches the target slower than at rate ρ_a in the P-norm (−ṙ < ρ_a r, e.g. a flow that circles the
+///    target), −c e is added with the smallest c (smoothly) that restores −ṙ ≥ ρ_a r. So, where the speed limit does
+///    not cut in, r(t) ≤ r₀ e^{−ρ_a t}: every motion arrives within ε in t ≤ ln(r₀/ε)/ρ_a, from anywhere. Elsewhere
+///    the field is b·f unchanged.
 ///  * σ ≤ 1, the speed limit: ‖ẋ‖ is left alone up to speed_onset and saturates smoothly (C²) towards max_speed:
 ///    ‖ẋ‖ ↦ v₀ + (v_max − v₀)·tanh((‖ẋ‖ − v₀)/(v_max − v₀)) above v₀. So ‖ẋ‖ ≤ max_speed everywhere (equality
 ///    only in the limit, or in rounding far away). Applied after the floor: the limit wins.
@@ -93,8 +99,10 @@ struct VelocityShaping {
   double rate_radius = 0.0;  ///< R [length unit]; > 0 when min_rate > 0
   double max_speed = 0.0;    ///< v_max [length unit/s]; 0 = no speed limit
   double speed_onset = 0.0;  ///< v₀ [length unit/s]; 0 < v₀ < v_max when max_speed > 0
+  double approach_rate = 0.0;  ///< ρ_a [1/s]; 0 = no approach term
   bool operator==(const VelocityShaping& o) const {
-    return min_rate == o.min_rate && rate_radius == o.rate_radius && max_speed == o.max_speed && speed_onset == o.speed_onset;
+    return min_rate == o.min_rate && rate_radius == o.rate_radius && max_speed == o.max_speed &&
+           speed_onset == o.speed_onset && approach_rate == o.approach_rate;
   }
   bool operator!=(const VelocityShaping& o) const { return !(*this == o); }
 };
