@@ -2,11 +2,14 @@
 //
 // The learned field (normalised coordinates x̃ = (x − target)/scale, what SEDS fits):
 //   f̃(x̃) = Σ_k h_k(x̃) A_k x̃,   h_k(x̃) = π_k N(x̃; μ_k, Σ_k) / Σ_i π_i N(x̃; μ_i, Σ_i)   (log-sum-exp: safe far away),
-// in original units f(x) = scale · f̃(x̃). The executed field (types.hpp: VelocityShaping) is
-//   ẋ = σ(x) · b(x) · f(x),   b ≥ 1 the minimum contraction rate, σ ≤ 1 the speed limit,
-// two positive scalar factors, so the Lyapunov function V = eᵀP e (e = x − target) of the model still decreases
-// along every trajectory and the paths are those of f. DsEvaluator::velocity, velocity_jacobian, velocities and
-// reproduce() use the executed field; velocity_normalised gives the learned f̃ (what the optimiser fitted).
+// in original units f(x) = scale · f̃(x̃). The executed field (types.hpp: VelocityShaping, stored in the model file) is
+//   ẋ = σ(x) · (b(x) · f(x) − c(x) · e),   e = x − target,
+// b ≥ 1 the speed floor (minimum rate: no stall, no crawl at the end), c ≥ 0 the optional approach term (a minimum
+// rate of approach, bounded arrival time from anywhere), σ ≤ 1 the speed limit (‖ẋ‖ ≤ max_speed everywhere). The
+// factors are positive scalars and −c·e only pulls towards the target, so the model's Lyapunov function V = eᵀP e
+// still decreases along every trajectory (the stability proof holds unchanged). DsEvaluator::velocity,
+// velocity_jacobian, velocities and reproduce() use the executed field; velocity_normalised gives the learned f̃
+// (what the optimiser fitted). set_shaping changes the shaping at run time (e.g. a task's lower speed limit).
 //
 // This is the one evaluator of the project: benchmarks, `pbd eval`, plots and the robot executor use it.
 // DsEvaluator precomputes Σ_k⁻¹ and log-normalisers once; its per-call methods allocate nothing (fixed-capacity
@@ -26,8 +29,9 @@ namespace pbd::seds {
 inline constexpr int kMaxDim = 7;
 
 /// Checks a DsModel's structure: 1 ≤ d ≤ 7, K ≥ 1, sizes consistent, priors > 0, Σ_k ≻ 0, scale > 0, target
-/// of size d, P empty or d×d symmetric positive definite, the shaping valid (check_shaping), everything finite. Throws Error naming the field and
-/// component. (Stability is checked separately: stability_margin; model files refuse unstable models.)
+/// of size d, P empty or d×d symmetric positive definite, the shaping valid (check_shaping), everything finite.
+/// Throws Error naming the field and component. (Stability is checked separately: stability_margin; model files
+/// refuse unstable models.)
 void validate(const DsModel& model);
 
 /// Checks a shaping: every field finite and ≥ 0; min_rate > 0 needs rate_radius > 0; max_speed > 0 needs
