@@ -23,8 +23,6 @@ namespace fs = std::filesystem;
 namespace pbd::seds {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 std::string lower(std::string s) {
   for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
@@ -89,7 +87,7 @@ ModelFile model_file(const TrainOutcome& out, const TrainConfig& c, const Metric
   t.k = out.k;
   t.seed = c.seed;
   t.objective = to_string(c.seds.objective);
-  t.stability = to_string(c.seds.stability);
+  t.stability = to_string(out.result.model.k() > 0 ? out.result.model.stability : c.seds.stability);
   t.solver = out.result.solver.empty() ? f.model.solver : out.result.solver;
   t.preprocessing = out.training.preprocessing;
   const SedsOptions& s = c.seds;
@@ -103,7 +101,8 @@ ModelFile model_file(const TrainOutcome& out, const TrainConfig& c, const Metric
                {"em_restarts", std::to_string(c.em_restarts)},
                {"shaping_factors", "max_speed " + num(c.shaping.max_speed_factor, 6) + ", onset " + num(c.shaping.onset_factor, 6) +
                                        ", min_rate " + num(c.shaping.min_rate_factor, 6) + ", rate_radius " +
-                                       num(c.shaping.rate_radius_factor, 6)},
+                                       num(c.shaping.rate_radius_factor, 6) + ", approach_rate " +
+                                       num(c.shaping.approach_rate_factor, 6)},
                {"max_iterations", std::to_string(s.max_iterations)},
                {"restarts", std::to_string(s.restarts)},
                {"tolerance", num(s.tolerance, 6)},
@@ -136,8 +135,8 @@ std::string selection_markdown(const ModelSelection& sel, const std::string& uni
   if (!sel.note.empty()) o << " — " << sel.note;
   o << ":\n\n";
   if (cv) {
-    o << "| stability | K | held-out Vrmse [" << u << "/s] | held-out SEA [" << u << "²] | held-out reached | train cost | time [s] "
-      << "| status |\n|---|---|---|---|---|---|---|---|\n";
+    o << "| stability | K | held-out Vrmse [" << u << "/s] | held-out SEA [" << u << "²] | held-out reached | full fit Vrmse ["
+      << u << "/s] | train cost | time [s] | status |\n|---|---|---|---|---|---|---|---|---|\n";
   } else {
     o << "| stability | K | BIC | time [s] | status |\n|---|---|---|---|---|\n";
   }
@@ -146,8 +145,8 @@ std::string selection_markdown(const ModelSelection& sel, const std::string& uni
     const std::string mark = static_cast<int>(i) == sel.chosen ? " ◀" : "";
     o << "| " << to_string(cd.stability) << " | " << cd.k << mark << " | ";
     if (cv)
-      o << num(cd.heldout_vrmse) << " | " << num(cd.heldout_sea) << " | " << cd.heldout_reached << " | " << num(cd.train_cost, 6)
-        << " | ";
+      o << num(cd.heldout_vrmse) << " | " << num(cd.heldout_sea) << " | " << cd.heldout_reached << " | " << num(cd.train_vrmse)
+        << " | " << num(cd.train_cost, 6) << " | ";
     else
       o << num(cd.criterion, 7) << " | ";
     o << num(cd.seconds, 3) << " | " << cd.status << " |\n";

@@ -61,6 +61,7 @@ int subsample_for(const DemoSet& prepared, int user, int max_points) {
 struct Fit {
   SedsResult result;
   double em_seconds = 0.0;
+  int em_iterations = 0;
 };
 
 Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode mode, const TrainConfig& c,
@@ -72,10 +73,12 @@ Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode
   EmOptions em;
   em.kmeans.seed = c.seed;
   em.kmeans.restarts = std::max(1, c.em_restarts);
+  em.tol = c.em_tolerance;
   Fit f;
   const auto te = Clock::now();
   const EmResult gm = fit_gmm(joint, K, em);
   f.em_seconds = since(te);
+  f.em_iterations = gm.iterations;
   SedsOptions so = c.seds;
   so.seed = c.seed;
   so.stability = mode;
@@ -103,6 +106,17 @@ struct HeldOut {
   double sea = 0.0;   // Σ swept error area over demos
   int demos = 0, reached = 0;
 };
+
+// Velocity errors only (no reproductions).
+HeldOut score_velocities(const DsModel& m, const DemoSet& demos) {
+  HeldOut h;
+  const DsEvaluator ds(m);
+  for (const Demo& d : demos.demos) {
+    h.sq += (ds.velocities(d.pos) - d.vel).squaredNorm();
+    h.points += d.pos.cols();
+  }
+  return h;
+}
 
 HeldOut score(const DsModel& m, const DemoSet& heldout) {
   HeldOut h;
@@ -148,6 +162,8 @@ VelocityShaping default_shaping(const DemoSet& prepared, const Eigen::VectorXd& 
   if (!(c.min_rate_factor >= 0) || !std::isfinite(c.min_rate_factor)) bad("min_rate_factor", c.min_rate_factor, ">= 0");
   if (c.min_rate_factor > 0 && !(c.rate_radius_factor > 0 && std::isfinite(c.rate_radius_factor)))
     bad("rate_radius_factor", c.rate_radius_factor, "> 0 when min_rate_factor > 0");
+  if (!(c.approach_rate_factor >= 0) || !std::isfinite(c.approach_rate_factor))
+    bad("approach_rate_factor", c.approach_rate_factor, ">= 0");
   const auto median = [](std::vector<double> v) {
     if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
@@ -172,11 +188,21 @@ VelocityShaping default_shaping(const DemoSet& prepared, const Eigen::VectorXd& 
     s.max_speed = c.max_speed_factor * v_ref;
     s.speed_onset = c.onset_factor * v_ref;
   }
-  const double T = median(durations), r = median(starts);
+  // T_ref: the lower quartile of the durations (demos of one motion differ; a short demo must arrive in 2 of its
+  // own durations too, and the quartile ignores a fragment), r_ref: the median start distance.
+  const auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const double pos = q * static_cast<double>(v.size() - 1);
+    const std::size_t i = static_cast<std::size_t>(pos);
+    return i + 1 < v.size() ? v[i] + (pos - static_cast<double>(i)) * (v[i + 1] - v[i]) : v[i];
+  };
+  const double T = quantile(durations, 0.25), r = median(starts);
   if (c.min_rate_factor > 0 && T > 0 && r > 0) {
     s.min_rate = c.min_rate_factor / T;
     s.rate_radius = c.rate_radius_factor * r;
   }
+  if (c.approach_rate_factor > 0 && T > 0) s.approach_rate = c.approach_rate_factor / T;
   return s;
 }
 
@@ -224,6 +250,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     out.result = f.result;
     out.k = c.k;
     out.em_seconds = f.em_seconds;
+    out.em_iterations = f.em_iterations;
     out.seconds = since(t0);
     return out;
   }
@@ -263,6 +290,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     EmOptions em;
     em.kmeans.seed = c.seed;
     em.kmeans.restarts = std::max(1, c.em_restarts);
+    em.tol = c.em_tolerance;
     std::vector<EmResult> gm(static_cast<std::size_t>(nc));
     parallel_for(nc, threads, [&](int i) {
       const auto t = Clock::now();
@@ -291,6 +319,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     ch.status = to_string(out.result.status);
     out.k = ch.k;
     out.em_seconds = ch.seconds;
+    out.em_iterations = gm[static_cast<std::size_t>(best)].iterations;
     out.selection_seconds = since(ts0);
     out.seconds = since(t0);
     return out;
@@ -359,6 +388,15 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   for (std::size_t ti = 0; ti < tasks.size(); ++ti) cand_seconds[static_cast<std::size_t>(tasks[ti].cand)] += task_seconds[ti];
 
   // The curve, then the choice: per mode the smallest K within (1 + tol) of that mode's best; then the best mode.
+  double rms_speed = 0.0;  // of the training demos: the scale of "clearly worse" in the local-minimum guard below
+  {
+    long n = 0;
+    for (const Demo& dm : out.prepared.demos) {
+      rms_speed += dm.vel.squaredNorm();
+      n += dm.vel.cols();
+    }
+    rms_speed = n > 0 ? std::sqrt(rms_speed / static_cast<double>(n)) : 0.0;
+  }
   for (int i = 0; i < nc; ++i) {
     Candidate& cd = sel.candidates[static_cast<std::size_t>(i)];
     const Fit& f = full[static_cast<std::size_t>(i)];
@@ -380,6 +418,15 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     cd.heldout_sea = h.demos > 0 ? h.sea / h.demos : std::numeric_limits<double>::infinity();
     cd.heldout_reached = h.reached;
     cd.criterion = c.criterion == SelectionCriterion::Sea ? cd.heldout_sea : cd.heldout_vrmse;
+    if (cd.ok) {
+      // The full fit on the demos it saw must do at least as well as the fold fits on demos they did not see.
+      const HeldOut own = score_velocities(f.result.model, out.prepared);
+      cd.train_vrmse = own.points > 0 ? std::sqrt(own.sq / static_cast<double>(own.points)) : 0.0;
+      if (cd.train_vrmse > 1.25 * cd.heldout_vrmse && cd.train_vrmse - cd.heldout_vrmse > 0.1 * rms_speed) {
+        cd.ok = false;
+        cd.status += "; not chosen: its fit on all demos has a larger error on them than the folds on unseen demos";
+      }
+    }
     if (!cd.ok || !std::isfinite(cd.criterion)) cd.criterion = std::numeric_limits<double>::infinity();
   }
   int chosen = -1;
@@ -408,6 +455,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   out.result = std::move(full[static_cast<std::size_t>(chosen)].result);
   out.k = sel.candidates[static_cast<std::size_t>(chosen)].k;
   out.em_seconds = full[static_cast<std::size_t>(chosen)].em_seconds;
+  out.em_iterations = full[static_cast<std::size_t>(chosen)].em_iterations;
   out.selection_seconds = since(ts0);
   out.seconds = since(t0);
   return out;

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <random>
 #include <sstream>
 
@@ -83,6 +84,7 @@ void check_options(const SedsOptions& o) {
   if (!(o.margin > 0) || !(o.margin < 1)) bad("margin", o.margin, "in (0, 1)");
   if (!(o.cov_regularisation > 0)) bad("cov_regularisation", o.cov_regularisation, "> 0");
   if (!(o.time_limit_s >= 0)) bad("time_limit_s", o.time_limit_s, "≥ 0 (0 = no limit)");
+  if (o.lbfgs_memory < 0) bad("lbfgs_memory", o.lbfgs_memory, "≥ 0 (0 = NLopt's default)");
 }
 
 Solver resolve(Solver s, StabilityMode mode) {
@@ -178,6 +180,10 @@ RunOutcome run_nlopt(Tracker& t, Solver solver, const Eigen::VectorXd& x0, int m
   nlopt_set_maxeval(ctx.opt, max_evals);
   nlopt_set_ftol_rel(ctx.opt, o.tolerance);
   nlopt_set_xtol_rel(ctx.opt, o.xtol_rel);
+  if (o.lbfgs_memory > 0) {
+    nlopt_set_vector_storage(ctx.opt, static_cast<unsigned>(o.lbfgs_memory));
+    if (local) nlopt_set_vector_storage(local, static_cast<unsigned>(o.lbfgs_memory));
+  }
   if (o.time_limit_s > 0) nlopt_set_maxtime(ctx.opt, std::max(1e-3, t.remaining_s()));
   if (step > 0) nlopt_set_initial_step1(ctx.opt, step);
   std::vector<double> x(x0.data(), x0.data() + n);
@@ -251,7 +257,11 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   res.initial_cost = prob.evaluate(x);
   if (!std::isfinite(res.initial_cost))
     throw Error("SEDS: the cost is not finite at the initial GMM (degenerate covariance?)");
-  nlopt_srand(o.seed);
+  {
+    static std::mutex srand_mutex;  // NLopt's generator is global; fits may run on several threads (train_motion)
+    const std::lock_guard<std::mutex> lock(srand_mutex);
+    nlopt_srand(o.seed);
+  }
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> N01;
 
@@ -263,6 +273,7 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   t.eval(Eigen::Map<const Eigen::VectorXd>(x.data(), x.size()), nullptr);
   double step = o.initial_step;
   RunOutcome last;
+  bool repaired = false;  // the best feasible point is a run's repaired end point
   for (int run = 0; run <= o.restarts; ++run) {
     if (run > 0) {
       if (t.has_best()) x = t.best();
@@ -279,6 +290,14 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
       last = run_nlopt(t, solver, x, eval_budget, step);
     res.iterations += last.iterations;
     res.runs = run + 1;
+    // A run that ends infeasible (interior-point and SQP iterates need not be stable) is repaired by clamping the
+    // A_k (SedsProblem::project_feasible); the repaired point competes with the best feasible iterate.
+    if (o.repair_infeasible && last.x.size() == x.size() && !(t.violation(last.x) <= t.feasibility_slack())) {
+      const Eigen::VectorXd xr = prob.project_feasible(last.x);
+      const double before = t.best_cost();
+      t.eval(Eigen::Map<const Eigen::VectorXd>(xr.data(), xr.size()), nullptr);
+      if (t.best_cost() < before) repaired = true;
+    }
     if (last.kind == RunOutcome::Stopped || t.cancelled() || t.time_up() || last.kind == RunOutcome::Failed) break;
   }
   res.evaluations = t.evaluations();
@@ -320,7 +339,8 @@ SedsResult train_seds(const TrainingSet& data, const Gmm& initial, const SedsOpt
   } else if (!end_feasible || last.kind == RunOutcome::Failed) {
     res.status = TrainStatus::InfeasibleBestFeasible;
     s << "; the solver " << (last.kind == RunOutcome::Failed ? "failed" : "ended at an infeasible point")
-      << " (violation " << end_violation << "), best feasible iterate returned";
+      << " (violation " << end_violation << "), "
+      << (repaired ? "its end point made stable (A_k clamped) returned" : "best feasible iterate returned");
   } else if (last.kind == RunOutcome::Converged) {
     res.status = TrainStatus::Converged;
   } else {

@@ -211,6 +211,7 @@ std::string training_config(const ParsedArgs& a, seds::TrainConfig& c) {
     else if (v == "sea") c.criterion = seds::SelectionCriterion::Sea;
     else throw UsageError("--criterion: '" + v + "' (vrmse or sea)");
   }
+  if (a.has("--em-tol")) c.em_tolerance = one_number(a, "--em-tol", 0.0, 1.0);
   if (a.has("--k-tolerance")) c.selection_tolerance = one_number(a, "--k-tolerance", 0.0, 10.0);
   c.max_folds = static_cast<int>(a.get_int("--folds", c.max_folds, 2, 1000));
   c.threads = static_cast<int>(a.get_int("--threads", c.threads, 0, 1024));
@@ -223,9 +224,11 @@ std::string training_config(const ParsedArgs& a, seds::TrainConfig& c) {
   if (a.has("--speed-onset-factor")) c.shaping.onset_factor = one_number(a, "--speed-onset-factor", 1e-6, 1e6);
   if (a.has("--min-rate-factor")) c.shaping.min_rate_factor = one_number(a, "--min-rate-factor", 0.0, 1e6);
   if (a.has("--rate-radius-factor")) c.shaping.rate_radius_factor = one_number(a, "--rate-radius-factor", 1e-6, 1e6);
+  if (a.has("--approach-rate-factor")) c.shaping.approach_rate_factor = one_number(a, "--approach-rate-factor", 0.0, 1e6);
   if (a.has("--no-shaping")) {
     c.shaping.max_speed_factor = 0.0;
     c.shaping.min_rate_factor = 0.0;
+    c.shaping.approach_rate_factor = 0.0;
   }
   if (c.shaping.max_speed_factor > 0 && !(c.shaping.onset_factor < c.shaping.max_speed_factor))
     throw UsageError("--speed-onset-factor must be below --max-speed-factor (" + std::to_string(c.shaping.max_speed_factor) + ")");

@@ -35,13 +35,17 @@ DemoSet load_demos(const std::vector<std::string>& paths);
 
 /// How `train_motion` sets the model's VelocityShaping (types.hpp) from the demonstrations it trained on (after
 /// preprocessing, original units). Reference speed v_ref: the largest over demos of each demo's 99th-percentile
-/// speed; reference duration T_ref and start distance r_ref: the medians over demos of the duration and of
-/// ‖x(0) − target‖_P.
+/// speed; reference duration T_ref: the lower quartile of the demos' durations; start distance r_ref: the median
+/// of ‖x(0) − target‖_P.
 struct ShapingConfig {
   double max_speed_factor = 1.5;     ///< max_speed = factor × v_ref; 0 = no speed limit; > onset_factor otherwise
   double onset_factor = 1.0;         ///< speed_onset = factor × v_ref: the learned speed is kept up to there; > 0
-  double min_rate_factor = 8.0;      ///< min_rate = factor / T_ref [1/s]; 0 = no speed floor
+  double min_rate_factor = 4.0;      ///< min_rate = factor / T_ref [1/s]; 0 = no speed floor (4: every HelloWorld test
+                                     ///< reproduction arrives within 2 T; 8 raised Vrmse 4 %, 0 left 3 of 21 short)
   double rate_radius_factor = 0.2;   ///< rate_radius = factor × r_ref; > 0 when min_rate_factor > 0
+  double approach_rate_factor = 0.0; ///< approach_rate = factor / T_ref [1/s]; 0 = no approach term (measured: 1 raised
+                                     ///< HelloWorld test Vrmse 6 % and SEA 8 % with no arrival gained; ≥ 2.3 guarantees
+                                     ///< 1 % of the start distance in 2 T_ref from anywhere the speed limit allows)
 };
 
 /// The shaping `train_motion` gives a model trained on `prepared` (prepare_demos output, original units) with
@@ -76,6 +80,10 @@ struct Candidate {
   double heldout_sea = 0.0;       ///< cross-validation: mean swept error area per held-out demo [unit²]
   int heldout_reached = 0;        ///< cross-validation: held-out reproductions that reached the target in time
   double train_cost = 0.0;        ///< SEDS cost J of the fit on all training demos
+  double train_vrmse = 0.0;       ///< cross-validation: that fit's Vrmse on the demos it was fitted to [unit/s]; a
+                                  ///< candidate whose full fit does worse there than its fold fits on unseen demos
+                                  ///< (train_vrmse > 1.25 × heldout_vrmse, and by more than 10 % of the demos' RMS
+                                  ///< speed) landed in a poor local minimum: not chosen
   double seconds = 0.0;           ///< wall-clock time of this candidate's fits (all folds and the full fit) [s]
   std::string status;             ///< status of the full fit (to_string(TrainStatus)), or the error
   bool ok = false;                ///< the full fit gave a model (and, for cross-validation, every fold did)
@@ -110,6 +118,7 @@ struct TrainConfig {
   int max_training_points = 2000; ///< fit on at most this many samples (every n-th of each demo, the last kept);
                                   ///< 0 = all. The metrics always use every sample.
   int em_restarts = 3;            ///< k-means restarts of the EM initialisation, ≥ 1
+  double em_tolerance = 1e-5;     ///< EM stops when the mean log-likelihood changes less [nats/point] (EmOptions::tol)
   unsigned seed = 1;              ///< seeds k-means/EM and SEDS (overrides seds.seed)
   ShapingConfig shaping;          ///< the trained model's speed floor and speed limit (default_shaping)
 };
@@ -124,6 +133,7 @@ struct TrainOutcome {
   ModelSelection selection;       ///< the selection curve when K was chosen (empty when k was given)
   int k = 0;                      ///< the K used
   double em_seconds = 0.0;        ///< wall-clock time of the chosen fit's k-means + EM [s]
+  int em_iterations = 0;          ///< EM iterations of the chosen fit
   double selection_seconds = 0.0; ///< wall-clock time of the selection (all candidates, all folds, in parallel) [s]
   double seconds = 0.0;           ///< wall-clock time of the whole call (preprocessing + selection + EM + SEDS) [s]
 };

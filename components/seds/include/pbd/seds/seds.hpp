@@ -23,11 +23,17 @@
 //  * Parametrised: λ_max(A_k + A_kᵀ) = −2(λ_min(M Mᵀ) + ε_A) ≤ −δ by construction (ε_A = δ/2); no constraints.
 //  * Lyapunov:     c_k = λ_max(A_kᵀ P + P A_k) + δ ≤ 0; V(x̃) = x̃ᵀ P x̃.
 //
-// Measured (synthetic S-shape, 7 demos × 1000 points, 2-D, K = 6, 500 evaluations, on a shared 2-core machine
-// under load, process CPU time): likelihood SLSQP 0.75 s, Parametrised L-BFGS 0.69 s; MSE SLSQP 0.74 s,
-// L-BFGS 0.82 s; K = 4 likelihood 0.31 s. One cost+gradient pass over 7000 points ≈ 1 ms before the
-// feature-GEMM rewrite (18.7 M instructions per pass averaged over lik/MSE × Constraint/Parametrised, K = 6,
-// callgrind), 9.7 M after.
+// Cost+gradient pass: for d = 2 and 3 one fused pass over the points with fixed-size inner loops (logits, softmax,
+// moments; for MSE also A_k x, the error and Σ h e xᵀ), for other d two GEMMs over precomputed data features; then
+// the per-component chain rule. Arithmetic per pass: flops_per_evaluation(); instruction counts and the end-to-end
+// figures (callgrind, before/after) are in docs/benchmarks.md.
+// Defaults, measured on HelloWorld (split 4/3, K by cross-validation; docs/benchmarks.md "Defaults by measurement"):
+// likelihood, Parametrised, Solver::Auto = NLopt L-BFGS — the lowest held-out SEA with held-out Vrmse as good as any
+// constrained SLSQP variant, and 3–15× faster (no dense O(n³) work per iteration). Known weakness of L-BFGS on the
+// parametrised MSE problem: on a system with a strong local swirl it stopped at J 3.2e-3 where SLSQP on the same
+// parametrisation reached 5.5e-6 (tests: SedsTrain.LearnsAKnownNonlinearSystem...; the constraint mode is used there).
+// A run that ends at an unstable point gets its A_k clamped (project_feasible); that point competes with the best
+// feasible iterate (SedsOptions::repair_infeasible).
 // Stability constraint forms (SedsOptions::constraint_form; Constraint and Lyapunov modes), B_k as above + δI:
 //  * Eigenvalue (default): K constraints λ_max(B_k) ≤ 0 — non-smooth where the top eigenvalue is repeated
 //    (the SEDS initial guess makes every A_k diagonal, often with near-equal entries).
@@ -54,10 +60,10 @@
 // options made the difference (μ₀ = 0.1 kept it 100+ iterations at μ = 0.1 with 7–10 backtracks each). Also tried
 // (S lik K=4, 1000 iterations): L-BFGS history 50 J −5.14 in 10 s; adaptive μ −4.35; no NLP scaling with
 // μ₀ = 1e-4 −4.25; SR1 updates −3.79. SLSQP with Minors: the same costs as with Eigenvalue (−4.406, −5.418,
-// MSE 0.003546) except C lik K=6 −6.512 (another local minimum). So Solver::Auto stays SLSQP and the default
-// form stays Eigenvalue; Ipopt (quasi-Newton only: no dense BFGS in Ipopt 3.11) converges too slowly here.
-// Known weakness: Ipopt + Minors + Likelihood + Lyapunov can lose feasibility in its first iterations and
-// blow up its multipliers on small data sets (the stable start is then returned).
+// MSE 0.003546) except C lik K=6 −6.512 (another local minimum). So the constrained modes keep SLSQP and the
+// Eigenvalue form; Ipopt (quasi-Newton only: no dense BFGS in Ipopt 3.11) converges too slowly here.
+// Ipopt + Minors + Likelihood + Lyapunov can lose feasibility in its first iterations on small data sets; the
+// repair of its end point (project_feasible) or a feasible iterate then still improves on the start.
 #pragma once
 
 #include "pbd/seds/gmm.hpp"
@@ -73,9 +79,11 @@ namespace pbd::seds {
 
 /// Optimisation back end.
 enum class Solver {
-  Auto,              ///< NLopt SLSQP (Constraint, Lyapunov) / NLopt L-BFGS (Parametrised): fastest and best
+  Auto,              ///< NLopt L-BFGS (Parametrised) / NLopt SLSQP (Constraint, Lyapunov): fastest and best
                      ///< measured; Ipopt (L-BFGS Hessian), either constraint form, was 2–9× slower and
-                     ///< stopped at its iteration cap, mostly at worse costs (table above)
+                     ///< stopped at its iteration cap, mostly at worse costs (table above). SLSQP's own dense
+                     ///< work grows as n³ in the number of parameters (2-D K = 6: half of a fit's instructions;
+                     ///< 3-D K = 8: most of them), L-BFGS's as n·evaluations.
   Ipopt,             ///< Ipopt interior point, exact gradients, limited-memory (L-BFGS) Hessian
   NloptSlsqp,        ///< NLopt LD_SLSQP (sequential quadratic programming, gradients)
   NloptMma,          ///< NLopt LD_MMA (method of moving asymptotes, gradients)
@@ -111,12 +119,14 @@ Solver solver_from_string(const std::string& name);
 /// Options of train_seds(). All lengths/velocities are in normalised units (see types.hpp).
 struct SedsOptions {
   Objective objective = Objective::Likelihood;    ///< cost to minimise
-  StabilityMode stability = StabilityMode::Constraint;  ///< how stability is imposed
+  StabilityMode stability = StabilityMode::Parametrised;  ///< how stability is imposed (default by measurement:
+                                                  ///< docs/benchmarks.md, "Defaults by measurement")
   ConstraintForm constraint_form = ConstraintForm::Eigenvalue;  ///< constraint form for Constraint/Lyapunov
   Solver solver = Solver::Auto;                   ///< back end (see Solver)
   int max_iterations = 1000;   ///< per run; Ipopt iterations; NLopt (no iteration notion): objective evaluations. ≥ 1
   int max_evaluations = 0;     ///< per run, objective evaluations; 0 = automatic (derivative-free: 50·max_iterations)
-  double tolerance = 1e-7;     ///< relative cost tolerance (NLopt ftol_rel; Ipopt tol); > 0
+  double tolerance = 1e-6;     ///< relative cost tolerance (NLopt ftol_rel; Ipopt tol); > 0 (1e-7 cost 10–60 % more
+                               ///< evaluations for no better held-out error: measured)
   double xtol_rel = 1e-9;      ///< NLopt relative parameter tolerance; ≥ 0
   double constraint_tolerance = 1e-8;  ///< allowed constraint violation at the solver level (NLopt tol, Ipopt constr_viol_tol); ≥ 0
   double initial_step = 0.0;   ///< NLopt initial step (report §7.5) on every parameter; 0 = NLopt's heuristic
@@ -127,6 +137,10 @@ struct SedsOptions {
   double cov_regularisation = 1e-6;  ///< ε added to every covariance diagonal (normalised units²); > 0
   double time_limit_s = 0.0;   ///< wall-clock limit for the whole call [s]; 0 = none
   unsigned seed = 1;           ///< seeds NLopt's internal random numbers and the restart jitter
+  bool repair_infeasible = true;  ///< a run that ends at an unstable point: try that point with its A_k clamped
+                               ///< (SedsProblem::project_feasible) as a candidate besides the best feasible iterate
+  int lbfgs_memory = 0;        ///< NLopt vector storage: the L-BFGS history (LD_LBFGS, AUGLAG's inner L-BFGS); 0 = NLopt's
+                               ///< default
   bool seds_initialisation = true;  ///< apply seds_initial_guess() (gmm.hpp, min_rate = max(1e-3, margin)) to the given GMM
 };
 
@@ -192,6 +206,10 @@ public:
   /// Where the cost is not finite (a covariance that is not positive definite, overflow) it returns +inf and
   /// sets *grad to zeros (size num_parameters()), so a solver never reads a stale or unsized gradient.
   double evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad = nullptr);
+  /// Arithmetic of one evaluate() (the flop count benchmarks compare with the machine's peak): multiply-adds count 2,
+  /// exp and log 20 each; the per-point passes plus the per-component work (factorisations, chain rule), no memory
+  /// traffic. With gradient = false only the cost.
+  double flops_per_evaluation(bool gradient = true) const;
   /// c(θ) ≤ 0 (num_constraints() values); if jac != nullptr it receives the m×n Jacobian. Nothing for Parametrised.
   void constraints(const Eigen::VectorXd& theta, Eigen::VectorXd& c, Eigen::MatrixXd* jac = nullptr) const;
   /// max_k λ_max(A_k + A_kᵀ) (Lyapunov: of A_kᵀP + PA_k) at θ — < 0 means globally asymptotically stable.
@@ -200,6 +218,11 @@ public:
   DsModel to_model(const Eigen::VectorXd& theta) const;
   /// Joint GMM over [ξ; ξ̇] at θ.
   Gmm to_joint(const Eigen::VectorXd& theta) const;
+  /// The nearest stable point by a change of the A_k only (Constraint/Lyapunov; Parametrised θ is returned as is):
+  /// in the coordinates where V = ‖x̃‖² (x̃ = Lᵀx, P = LLᵀ), the symmetric part of each A_k gets its eigenvalues clamped
+  /// so that λ_max(A_k + A_kᵀ) (or of A_kᵀP + P A_k) ≤ −margin; the rotation (skew) part, the gating and, for the
+  /// likelihood, the conditional covariance of ξ̇ given ξ are kept. The trainer uses it when a solver ends infeasible.
+  Eigen::VectorXd project_feasible(const Eigen::VectorXd& theta) const;
 
 private:
   struct Impl;
