@@ -18,6 +18,7 @@ set(PBD_IDL_FILES
   Sensing.idl
   Example.idl
   System.idl
+  Simulation.idl
 )
 list(TRANSFORM PBD_IDL_FILES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/" OUTPUT_VARIABLE _pbd_idl_abs)
 

@@ -5,9 +5,10 @@
 #   sim/        pbd::ursim_core      the simulated controller (arm model, URScript interpreter) behind
 #                                    <pbd/ursim/controller.hpp>
 #   server/     pbd::ursim_server    the simulator's TCP servers (29999, 30001-30004) over a Controller
-# The DDS adapters (the ur10_bridge component, the simulator as a composition process) are built only
+#   simnode/    pbd::ursim_component the simulator as a composition component (`ursim`)
+# The DDS adapters (the ur10_bridge component, the `ursim` component) are built only
 # with the framework.
-foreach(_sub protocol kinematics sim server bridge)
+foreach(_sub protocol kinematics sim server bridge simnode)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_sub}/CMakeLists.txt)
     add_subdirectory(${_sub})
   endif()

@@ -92,6 +92,7 @@ void SteppedClock::rebase(int64_t t_ns) {
   std::lock_guard<std::mutex> advancing(advance_mutex_);
   std::vector<detail::ExecutorCore*> executors;
   int64_t delta;
+  rebase_seq_.fetch_add(1, std::memory_order_acq_rel);   // odd: timers registered now wait (ExecutorCore::lock_at_now)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     delta = t_ns - now_ns_;
@@ -101,6 +102,7 @@ void SteppedClock::rebase(int64_t t_ns) {
   for (auto* e : executors) {
     e->shift(delta);
   }
+  rebase_seq_.fetch_add(1, std::memory_order_acq_rel);
 }
 
 const char* to_string(Logger::Level level) {

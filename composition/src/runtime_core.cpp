@@ -227,12 +227,33 @@ void ExecutorCore::post_internal(std::function<void()> fn) {
   cv_.notify_one();
 }
 
+int64_t ExecutorCore::lock_at_now(std::unique_lock<std::mutex>& lock) {
+  // The clock is read before q_mutex_ (lock order: clock, then executor). Under a stepped clock a rebase()
+  // may move the time and shift the registered deadlines in between: a deadline computed from the old time
+  // and inserted after the shift would sit on the old timeline (a burst of late iterations, or a long wait).
+  // So: no rebase in progress when the time is read, and none started before the lock is held; one that
+  // starts later shifts what is inserted under the lock.
+  for (;;) {
+    const uint64_t seq = stepped_ ? stepped_->rebase_seq_.load(std::memory_order_acquire) : 0;
+    if (seq & 1) {
+      std::this_thread::yield();
+      continue;
+    }
+    const int64_t now = clock_.monotonic_ns();
+    std::unique_lock<std::mutex> l(q_mutex_);
+    if (!stepped_ || stepped_->rebase_seq_.load(std::memory_order_acquire) == seq) {
+      lock = std::move(l);
+      return now;
+    }
+  }
+}
+
 TimerId ExecutorCore::add_timer(std::chrono::nanoseconds first, std::chrono::nanoseconds period,
                                 std::function<void()> fn) {
   TimerId id;
-  const int64_t now = clock_.monotonic_ns();   // before q_mutex_: a stepped clock locks its own mutex
   {
-    std::lock_guard<std::mutex> lock(q_mutex_);
+    std::unique_lock<std::mutex> lock;
+    const int64_t now = lock_at_now(lock);
     id = next_id_++;
     Timer t;
     t.due = now + first.count();
@@ -278,8 +299,8 @@ TimerId ExecutorCore::add_loop(std::chrono::nanoseconds period, std::function<vo
   auto l = std::make_unique<Loop>();
   l->period = period.count();
   l->fn = std::move(fn);
-  const int64_t now = clock_.monotonic_ns();   // before q_mutex_ (lock order: clock, then executor)
-  std::lock_guard<std::mutex> lock(q_mutex_);
+  std::unique_lock<std::mutex> lock;
+  const int64_t now = lock_at_now(lock);
   // Loops cancelled from inside a callback whose threads have ended: join them now (never blocks).
   for (auto it = retired_.begin(); it != retired_.end();) {
     if (((*it)->stepped && (*it)->id != firing_id_) || (*it)->done.load()) {   // never one still running
@@ -911,6 +932,16 @@ TimerId ComponentCore::watch_fd(int fd, uint32_t events, std::function<void(uint
     throw ConfigError(prefix_ + " watch_fd(): no fd poller in this host");
   }
   return executor_.add_watch(*poller_, fd, events, std::move(fn));
+}
+
+std::unique_ptr<ClockPublisher> ComponentCore::make_clock_publisher(const std::string& topic, const std::string& source) {
+  if (!participant_) {
+    throw ConfigError(prefix_ + " make_clock_publisher(): the process has no DDS participant yet");
+  }
+  if (topic.empty()) {
+    throw ConfigError(prefix_ + " make_clock_publisher(): empty topic name");
+  }
+  return std::make_unique<ClockPublisher>(participant_, source.empty() ? process_ + "/" + instance_.name : source, topic);
 }
 
 void ComponentCore::arm_motion(bool armed) {

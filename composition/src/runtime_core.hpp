@@ -62,6 +62,8 @@ public:
   /// A task of the runtime (drains, fd events): bounded by construction, always queued until stop().
   void post_internal(std::function<void()> fn);
   TimerId add_timer(std::chrono::nanoseconds first, std::chrono::nanoseconds period, std::function<void()> fn);
+  /// Reads the clock and takes q_mutex_ with no stepped-clock rebase in between (see the definition).
+  int64_t lock_at_now(std::unique_lock<std::mutex>& lock);
   /// A runtime timer that reschedules itself: fn(now) returns the next due time, or -1 to stop.
   TimerId add_self_timer(int64_t due, std::function<int64_t(int64_t now)> fn);
   /// Moves a timer's due time (no allocation; the executor picks it up at its next wake-up).
@@ -177,6 +179,9 @@ public:
   void arm_motion(bool armed) override;
   bool motion_armed() const override { return armed_.load(std::memory_order_acquire); }
   void fail(const std::string& reason) override;
+  std::unique_ptr<ClockPublisher> make_clock_publisher(const std::string& topic, const std::string& source) override;
+  /// Set by the host once its participant exists (make_clock_publisher needs it).
+  void set_participant(eprosima::fastdds::dds::DomainParticipant* p) { participant_ = p; }
   // Logger
   void log(Level level, const std::string& message) override;
 
@@ -237,6 +242,7 @@ public:
 private:
   const ComponentSpec& spec_;
   ComponentInstance instance_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::string process_;
   const Clock& clock_;
   LogSink sink_;

@@ -674,6 +674,7 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
           throw ConfigError(at + "component `" + inst.name + "`: " + e.what());
         }
       }
+      core->set_participant(d.participant);
       detail::ComponentCore& bound = *core;
       d.cores.push_back(std::move(core));   // owned by the host before its readers exist: a failure below is
       d.bind_ports(bound);                  // cleaned up by shutdown() (listeners removed before deletion)

@@ -287,6 +287,7 @@ public:
 };
 
 using TimerId = uint64_t;
+class ClockPublisher;   // <pbd/runtime.hpp>
 
 /// The services of the runtime, handed to each component (no globals).
 class Context {
@@ -325,6 +326,12 @@ public:
   virtual bool motion_armed() const = 0;
   /// Puts the component in the error state with this reason (as an escaping exception would).
   virtual void fail(const std::string& reason) = 0;
+  /// A publisher of simulated (or replayed) time on `topic`, on this process's participant: the clock of
+  /// the processes of the composition that run `clock: topic` (a simulator or a player owns it; see
+  /// pbd::ClockPublisher in <pbd/runtime.hpp>). Its ticks carry `source` (empty: "<process>/<component>").
+  /// The component owns it and destroys it in on_cleanup / on_shutdown at the latest. Throws ConfigError.
+  virtual std::unique_ptr<ClockPublisher> make_clock_publisher(const std::string& topic = "system/clock",
+                                                               const std::string& source = "") = 0;
 };
 
 enum class LifecycleState { Unconfigured, Inactive, Active, Error, Finalized };

@@ -16,6 +16,7 @@
 #include <pbd/composition.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -66,6 +67,9 @@ private:
   std::mutex advance_mutex_;
   int64_t now_ns_;
   std::vector<detail::ExecutorCore*> executors_;
+  /// Odd while a rebase() moves the time and the deadlines: a timer registered meanwhile waits for it, so it
+  /// lands on the new timeline exactly once (read in ExecutorCore).
+  std::atomic<uint64_t> rebase_seq_{0};
 };
 
 /// A manual clock for tests: time only moves with advance().

@@ -78,8 +78,9 @@ void Ur10Bridge::on_configure() {
   line_.reserve(256);
   state_.robot_id(p.robot_id);
 
+  // Commands for another robot on the shared (keyed) topics are not for this bridge: ignored, not refused.
   twist_in_.on_sample([this](const pbd::msg::TwistCommand& c, const pbd::SampleInfo&) {
-    if (failed_) return;
+    if (failed_ || (!c.robot_id().empty() && c.robot_id() != params().robot_id)) return;
     line_.clear();
     const CommandResult r = core_->twist_to_script(c, clock().now_ns(), line_);
     if (!r.ok()) {
@@ -89,7 +90,7 @@ void Ur10Bridge::on_configure() {
     if (send_script(line_)) sent_.fetch_add(1);
   });
   joint_in_.on_sample([this](const pbd::msg::JointVelocityCommand& c, const pbd::SampleInfo&) {
-    if (failed_) return;
+    if (failed_ || (!c.robot_id().empty() && c.robot_id() != params().robot_id)) return;
     line_.clear();
     const CommandResult r = core_->joint_velocity_to_script(c, clock().now_ns(), line_);
     if (!r.ok()) {

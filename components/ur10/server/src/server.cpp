@@ -654,6 +654,7 @@ struct Server::Impl {
     const double t = s.timestamp;
     const double eps = 1e-6 * ctl.period();
     bool have_rt = false;
+    bool sent_rtde = false;   // a state a commanding client reacts to went out (RTDE data; real-time without RTDE)
     bool primary_due = t + eps >= next_primary_due;
     if (primary_due) {
       next_primary_due += 1.0 / cfg.primary_rate;
@@ -672,6 +673,7 @@ struct Server::Impl {
             rtde::encode_data(scratch, c.protocol >= 2, o.recipe, o.values.data());
             queue(c, scratch);
             ++stats.rtde_data_out;
+            sent_rtde = true;
             o.next_due += o.period;
             if (o.next_due <= t) o.next_due = t + o.period;
           }
@@ -698,7 +700,16 @@ struct Server::Impl {
         case Kind::Dashboard: break;
       }
     }
-    emitted_cmd_seq = cmd_seq;
+    // A step that sent no state the client could answer (an RTDE recipe slower than the controller) does not
+    // reset the wait: the command answering the last state sent still counts.
+    if (sent_rtde || (have_rt && !any_rtde_running())) emitted_cmd_seq = cmd_seq;
+  }
+
+  bool any_rtde_running() const {
+    for (const auto& c : clients) {
+      if (c->kind == Kind::Rtde && c->started && !c->dead) return true;
+    }
+    return false;
   }
 
   void reap() {

@@ -94,6 +94,7 @@ public:
   /// batch of events (or the timeout).
   void poll_io(double timeout_s);
   /// Serves I/O until a streaming command arrives that is newer than the last emitted state (true), or
+  /// (the last RTDE data package sent; the last real-time package when no RTDE client is started), or
   /// the wall-clock timeout [s] / request_stop() (false).
   bool wait_for_command(double timeout_s);
   uint64_t command_sequence() const;   ///< streaming commands received so far

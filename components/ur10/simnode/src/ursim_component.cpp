@@ -1,0 +1,255 @@
+// pbd::ursim_component — the `ursim` component: the simulated UR controller in a composition process.
+#include "pbd/ursim/ursim_component.hpp"
+
+#include <pbd/ur10/socket.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace pbd::ursim {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+void set_pose(pbd::msg::Pose& p, const Vec6& v) {
+  p.position().x(v[0]);
+  p.position().y(v[1]);
+  p.position().z(v[2]);
+  p.rotation().x(v[3]);
+  p.rotation().y(v[4]);
+  p.rotation().z(v[5]);
+}
+}  // namespace
+
+void UrSim::declare(pbd::Declare<UrSim>& d) {
+  d.type("ursim", "Simulated UR10/UR10e controller (RTDE, URScript, dashboard on the controller's ports) with a "
+                  "simulated hand, ground truth and, optionally, the composition's clock")
+      .param("robot_id", &Params::robot_id, "name of the simulated robot: key of sim/ground_truth, robot_id of sim/hand")
+      .choice("model", &Params::model, {"ur10", "ur10e"}, "ur10: CB3, URControl 3.x, 125 Hz; ur10e: e-Series, 5.x, 500 Hz")
+      .param("address", &Params::address, "listening IPv4 address of the controller ports")
+      .param("port_base", &Params::port_base, "1", 0.0, 35000.0, "added to 29999 and 30001-30004 (several simulators)")
+      .param("speed", &Params::speed, "1", 0.01, 100.0, "real-time factor while no client streams commands")
+      .param("wait_for_commands", &Params::wait_for_commands,
+             "lockstep: while a client streams commands, each step waits for the answer to the last state")
+      .param("command_timeout_s", &Params::command_timeout_s, "s", 0.001, 10.0,
+             "wall time a step waits for a streaming client's next command")
+      .choice("clock", &Params::clock, {"none", "publish", "lockstep"},
+              "publish the simulated time for `clock: topic` processes (lockstep: wait for their acknowledgements)")
+      .param("clock_topic", &Params::clock_topic, "topic of the published time (its acknowledgements: <topic>_ack)")
+      .param("clock_timeout_s", &Params::clock_timeout_s, "s", 0.001, 60.0,
+             "lockstep: wall time a tick waits for every follower's acknowledgement")
+      .param("start_running", &Params::start_running, "start powered with brakes released (false: power off)")
+      .param("initial_q", &Params::initial_q, "rad", -2 * kPi, 2 * kPi, "initial joint positions, base joint first")
+      .param("joint_noise_stddev", &Params::joint_noise_stddev, "rad", 0.0, 0.01,
+             "Gaussian noise on the reported joint positions (ground truth stays exact)")
+      .param("seed", &Params::seed, "1", 0.0, 9.0e15, "seed of the joint noise and of URScript random()")
+      .param("protective_stop_unlock_delay_s", &Params::protective_stop_unlock_delay_s, "s", 0.0, 60.0,
+             "a protective stop can be unlocked only this long after it happened")
+      .param("ground_truth_every", &Params::ground_truth_every, "1", 0.0, 1.0e6,
+             "publish sim/ground_truth every n-th control step (0: never)")
+      .read("hand", &UrSim::hand_in_, "sim/hand", pbd::QosSpec::state_stream(),
+            "a simulated person's hand on the tool (pull twist) and the teach button")
+      .when_inactive()
+      .read("perturbation", &UrSim::perturbation_in_, "perturbation/events", pbd::QosSpec::event(),
+            "PUSH perturbations for this robot displace the tool")
+      .when_inactive()
+      .write("ground_truth", &UrSim::truth_out_, "sim/ground_truth", pbd::QosSpec::state_stream(),
+             "exact joint state, command and stops after every control step")
+      .when_inactive();
+}
+
+void UrSim::on_configure() {
+  const Params& p = params();
+  if (p.initial_q.size() != 6) {
+    throw std::invalid_argument("initial_q has " + std::to_string(p.initial_q.size()) + " values, a UR arm has 6 joints");
+  }
+  if (p.clock != "none" && clock().kind() == pbd::ClockKind::Topic) {
+    throw std::invalid_argument("clock = " + p.clock + ": the simulator is the clock, its process must run `clock: system`");
+  }
+  SimOptions o;
+  o.start_running = p.start_running;
+  std::copy(p.initial_q.begin(), p.initial_q.end(), o.initial_q.begin());
+  o.joint_noise_stddev = p.joint_noise_stddev;
+  o.seed = static_cast<uint64_t>(p.seed);
+  o.protective_stop_unlock_delay = p.protective_stop_unlock_delay_s;
+  ctl_ = std::make_unique<SimController>(p.model == "ur10e" ? Model::UR10e : Model::UR10, o);
+  ServerConfig sc;
+  sc.address = p.address;
+  sc.port_base = static_cast<int>(p.port_base);
+  server_ = std::make_unique<Server>(*ctl_, sc);   // throws naming the address and port it cannot bind
+  ports_ = server_->ports();
+  epoch_ns_ = (pbd::SystemClock().now_ns() / 1000000000) * 1000000000;
+  if (p.clock != "none") clock_ = ctx().make_clock_publisher(p.clock_topic, "ursim/" + p.robot_id);
+
+  truth_.schema_version(pbd::msg::SimGroundTruth_SCHEMA_VERSION);
+  truth_.robot_id(p.robot_id);
+  truth_.command().reserve(16);
+  truth_.protective_stop_reason().reserve(96);
+
+  hand_in_.on_sample([this](const pbd::msg::SimHand& h, const pbd::SampleInfo&) {
+    if (!h.robot_id().empty() && h.robot_id() != params().robot_id) return;
+    std::lock_guard<std::mutex> l(mu_);
+    hand_.holding = h.holding();
+    hand_.pull = {h.pull().linear().x(), h.pull().linear().y(), h.pull().linear().z(),
+                  h.pull().angular().x(), h.pull().angular().y(), h.pull().angular().z()};
+    for (double& v : hand_.pull) {
+      if (!std::isfinite(v)) v = 0;   // a broken writer never throws the simulated arm around
+    }
+    teach_button_ = h.teach_button();
+    hand_dirty_ = true;
+  });
+  perturbation_in_.on_sample([this](const pbd::msg::Perturbation& e, const pbd::SampleInfo&) {
+    if (e.kind() != pbd::msg::PERTURB_PUSH || (!e.robot_id().empty() && e.robot_id() != params().robot_id)) return;
+    const Vec3 d{e.displacement().x(), e.displacement().y(), e.displacement().z()};
+    if (!std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2])) {
+      log().warn("perturbation " + std::to_string(e.id()) + " refused: non-finite displacement");
+      return;
+    }
+    std::lock_guard<std::mutex> l(mu_);
+    if (pushes_.size() < 64) pushes_.push_back(d);
+  });
+  start();
+  log().info(std::string(p.model == "ur10e" ? "UR10e (e-Series, 500 Hz)" : "UR10 (CB3, 125 Hz)") + " simulated on " +
+             p.address + ": dashboard " + std::to_string(ports_.dashboard) + ", URScript " +
+             std::to_string(ports_.primary) + "-" + std::to_string(ports_.realtime) + ", RTDE " +
+             std::to_string(ports_.rtde) + (p.wait_for_commands ? "; lockstep with streaming clients" : "") +
+             (p.clock != "none" ? "; " + p.clock + " clock on " + p.clock_topic : ""));
+}
+
+void UrSim::start() {
+  stop_.store(false);
+  thread_ = std::thread([this] { run(); });
+}
+
+void UrSim::stop() {
+  stop_.store(true);
+  if (server_) server_->request_stop();
+  if (thread_.joinable()) thread_.join();
+  clock_.reset();
+  server_.reset();
+  ctl_.reset();
+  clients_.store(0);
+}
+
+void UrSim::on_cleanup() { stop(); }
+
+void UrSim::on_shutdown() {
+  const uint64_t n = steps_.load();
+  stop();
+  log().info("simulated " + std::to_string(n) + " control steps");
+}
+
+int64_t UrSim::stamp_of(double t) const { return epoch_ns_ + static_cast<int64_t>(std::llround(t * 1e9)); }
+
+void UrSim::run() {
+  const Params& p = params();
+  const double period = ctl_->period();
+  const double wall_dt = period / p.speed;
+  const bool lockstep_clock = p.clock == "lockstep";
+  const auto clock_timeout = std::chrono::milliseconds(static_cast<int64_t>(std::ceil(p.clock_timeout_s * 1000)));
+  double next = pbd::ur10::net::monotonic_now();
+  uint64_t seen = server_->command_sequence();
+  bool streaming = false;
+  while (!stop_.load(std::memory_order_relaxed)) {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      if (hand_dirty_) {
+        ctl_->set_hand(hand_);
+        ctl_->set_teach_button(teach_button_);
+        holding_ = hand_.holding;
+        hand_dirty_ = false;
+        hand_samples_.fetch_add(1, std::memory_order_relaxed);
+      }
+      for (const Vec3& d : pushes_) {
+        ctl_->push(d);
+        pushes_applied_.fetch_add(1, std::memory_order_relaxed);
+      }
+      pushes_.clear();
+    }
+    server_->step_once();
+    steps_.fetch_add(1, std::memory_order_relaxed);
+    after_step();
+    if (clock_) {
+      const int64_t t = stamp_of(ctl_->state().timestamp);
+      clock_->publish(t, lockstep_clock, clock_timeout);
+      clock_ticks_.store(clock_->ticks(), std::memory_order_relaxed);
+      clock_timeouts_.store(clock_->timeouts(), std::memory_order_relaxed);
+    }
+    if (p.wait_for_commands) {
+      if (server_->command_sequence() != seen) streaming = true;   // a client commanded during the last step
+      if (streaming) {
+        lockstep_waits_.fetch_add(1, std::memory_order_relaxed);
+        if (!server_->wait_for_command(p.command_timeout_s)) {
+          if (stop_.load()) break;
+          streaming = false;   // it stopped streaming: run on by the wall clock until it commands again
+          command_timeouts_.fetch_add(1, std::memory_order_relaxed);
+        }
+      }
+      seen = server_->command_sequence();
+      streaming_.store(streaming, std::memory_order_relaxed);
+      if (streaming) {
+        next = pbd::ur10::net::monotonic_now();
+        continue;   // lockstep: the next step as soon as the client answered
+      }
+    }
+    next += wall_dt;
+    double now = pbd::ur10::net::monotonic_now();
+    if (now > next + 0.25) next = now;   // far behind (a loaded machine, a debugger): restart the schedule
+    while (now < next && !stop_.load(std::memory_order_relaxed)) {
+      server_->poll_io(next - now);
+      now = pbd::ur10::net::monotonic_now();
+    }
+  }
+}
+
+void UrSim::after_step() {
+  const State& s = ctl_->state();
+  time_us_.store(static_cast<uint64_t>(std::llround(s.timestamp * 1e6)), std::memory_order_relaxed);
+  clients_.store(server_->client_count(), std::memory_order_relaxed);
+  const int64_t every = params().ground_truth_every;
+  const uint64_t k = steps_.load(std::memory_order_relaxed);
+  if (every <= 0 || k % static_cast<uint64_t>(every) != 0) return;
+  const GroundTruth g = ctl_->ground_truth();
+  truth_.seq(truth_.seq() + 1);
+  truth_.stamp_ns(stamp_of(s.timestamp));
+  truth_.controller_time_s(s.timestamp);
+  truth_.step(k);
+  for (size_t j = 0; j < 6; ++j) {
+    truth_.q()[j] = g.q[j];
+    truth_.qd()[j] = g.qd[j];
+    truth_.commanded()[j] = g.commanded[j];
+    truth_.setpoint()[j] = g.setpoint[j];
+  }
+  set_pose(truth_.tcp_pose(), g.tcp_pose);
+  if (truth_.command() != g.command) truth_.command(g.command);
+  truth_.protective_stop(g.protective_stop);
+  if (truth_.protective_stop_reason() != g.protective_stop_reason) truth_.protective_stop_reason(g.protective_stop_reason);
+  truth_.freedrive(s.freedrive);
+  truth_.hand_holding(holding_);
+  truth_.commands_received(g.commands_received);
+  truth_.stops(g.stops);
+  if (truth_out_.write(truth_) == pbd::WriteResult::Ok) truths_.fetch_add(1, std::memory_order_relaxed);
+}
+
+UrSimStats UrSim::stats() const {
+  UrSimStats s;
+  s.steps = steps_.load();
+  s.time_s = static_cast<double>(time_us_.load()) * 1e-6;
+  s.lockstep_waits = lockstep_waits_.load();
+  s.command_timeouts = command_timeouts_.load();
+  s.clock_ticks = clock_ticks_.load();
+  s.clock_timeouts = clock_timeouts_.load();
+  s.hand_samples = hand_samples_.load();
+  s.pushes = pushes_applied_.load();
+  s.truths = truths_.load();
+  s.clients = clients_.load();
+  s.streaming = streaming_.load();
+  return s;
+}
+
+Ports UrSim::ports() const { return ports_; }
+
+}  // namespace pbd::ursim
+
+PBD_REGISTER_COMPONENT(pbd::ursim::UrSim)
