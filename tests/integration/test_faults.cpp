@@ -7,6 +7,7 @@
 
 #include <signal.h>
 
+#include <map>
 #include <memory>
 
 using namespace pbd::itest;
@@ -82,6 +83,42 @@ TEST_F(Faults, KilledProcessIsRestartedWhileOthersKeepExchanging) {
   EXPECT_EQ(code, std::optional<int>(0)) << tail(launcher.log());
   const SinkReport final_report = load_report(report);
   EXPECT_EQ(final_report.data_signature(), expected_signature(p)) << final_report.text;
+}
+
+// The simulated controller's process is killed under a running bridge in another process: the launcher restarts
+// the controller (a reboot: new pid), the bridge fails on the lost connection, recovers in place (its process is
+// not restarted), reconnects, and is idle: nothing armed motion at any point.
+TEST_F(Faults, KilledSimulatorIsRestartedAndTheBridgeReconnectsIdle) {
+  std::map<std::string, std::string> v{{"DOMAIN", std::to_string(domain_.id())},
+                                       {"PORT_BASE", std::to_string(1100 + domain_.id() % 50 * 10)}};
+  const std::string file = make_composition(*dir_, "ursim_restart.yaml.in", "ursim_restart.yaml", v);
+  Child launcher = launch(file, "", *dir_ / "launch.log");
+  const pid_t controller = container_pid(launcher, "controller");
+  const pid_t robot = container_pid(launcher, "robot");
+  ASSERT_GT(controller, 0) << tail(launcher.log());
+  ASSERT_GT(robot, 0) << tail(launcher.log());
+  auto count = [&](const std::string& what) {
+    const std::string log = launcher.log();
+    size_t n = 0;
+    for (size_t at = log.find(what); at != std::string::npos; at = log.find(what, at + 1)) ++n;
+    return n;
+  };
+  ASSERT_TRUE(poll_until(15000ms, [&] { return count("idle until START") >= 1; })) << tail(launcher.log());
+
+  ASSERT_EQ(kill(controller, SIGKILL), 0);
+  pid_t restarted = -1;
+  EXPECT_TRUE(poll_until(15000ms, [&] {
+    restarted = container_pid(launcher, "controller", 100ms);
+    return restarted > 0 && restarted != controller;
+  })) << tail(launcher.log());
+  EXPECT_TRUE(poll_until(20000ms, [&] { return launcher.log().find("component `bridge` recovered") != std::string::npos; }))
+      << tail(launcher.log());
+  EXPECT_TRUE(poll_until(20000ms, [&] { return count("idle until START") >= 2; })) << tail(launcher.log());
+  EXPECT_NE(launcher.log().find("lost"), std::string::npos) << tail(launcher.log());
+  EXPECT_EQ(container_pid(launcher, "robot", 100ms), robot) << "the bridge's process was restarted";
+  EXPECT_EQ(launcher.log().find("motion armed"), std::string::npos) << "something armed motion by itself\n"
+                                                                     << tail(launcher.log());
+  launcher.stop(10000ms);
 }
 
 // Transient-local topics: the writers are done before the reader's process even starts; the late sinks
