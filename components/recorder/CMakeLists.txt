@@ -1,0 +1,11 @@
+# pbd::recorder — the demo recorder's DDS-free core (segmentation, checks, dataset files). The `demo_recorder`
+# component (the DDS adapter on robot/state, recorder/control, demos/raw) is built only with the framework.
+add_library(pbd_recorder SHARED src/demo_recorder.cpp)
+add_library(pbd::recorder ALIAS pbd_recorder)
+set_target_properties(pbd_recorder PROPERTIES EXPORT_NAME recorder OUTPUT_NAME pbd_recorder)
+target_include_directories(pbd_recorder PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(pbd_recorder PUBLIC pbd::seds PRIVATE pbd::warnings)
+target_compile_features(pbd_recorder PUBLIC cxx_std_17)
+pbd_export(pbd_recorder)
+install(FILES include/pbd/recorder/demo_recorder.hpp DESTINATION include/pbd/recorder)
