@@ -1,0 +1,11 @@
+# pbd::preprocessor — the preprocessor's DDS-free core (per-demo checks and refusals, pbd::seds preprocessing, the
+# TrainingSet message). The `preprocessor` component (demos/raw → demos/processed) is built only with the framework.
+add_library(pbd_preprocessor SHARED src/preprocessor.cpp)
+add_library(pbd::preprocessor ALIAS pbd_preprocessor)
+set_target_properties(pbd_preprocessor PROPERTIES EXPORT_NAME preprocessor OUTPUT_NAME pbd_preprocessor)
+target_include_directories(pbd_preprocessor PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(pbd_preprocessor PUBLIC pbd::seds PRIVATE pbd::warnings)
+target_compile_features(pbd_preprocessor PUBLIC cxx_std_17)
+pbd_export(pbd_preprocessor)
+install(FILES include/pbd/preprocessor/preprocessor.hpp DESTINATION include/pbd/preprocessor)
