@@ -639,3 +639,21 @@ TEST(DsPolicy, TheRealTimePathNeverAllocates) {
     EXPECT_GT(l.published, 300);
   }
 }
+
+TEST(DsPolicy, ATargetMovedDuringTheCheckIsCheckedFromTheStart) {
+  Loop l;
+  ExecutorConfig cfg;
+  cfg.check_steps_per_cycle = 10;
+  DsPolicy p(cfg);
+  p.set_model(linear_model(3, offset_target(l, 0.1, 0.0, 0.0), 2.0), l.now_ns);
+  ASSERT_TRUE(p.start());
+  for (int k = 0; k < 5; ++k) l.tick(p);
+  ASSERT_EQ(p.state(), State::Checking);
+  const Eigen::VectorXd moved = offset_target(l, 0.0, 0.12, 0.0);
+  ASSERT_TRUE(p.set_target(moved.data(), 3));
+  l.refresh();
+  const CheckReport fresh = check_rollout(*p.evaluator(), cfg, l.in.state, 1.0);
+  ASSERT_GT(l.run_until(p, State::Running, 1000), 0) << p.status().detail;
+  EXPECT_EQ(p.last_check().steps, fresh.steps);
+  EXPECT_EQ(p.last_check().time_to_converge, fresh.time_to_converge);
+}

@@ -447,12 +447,15 @@ bool DsPolicy::set_target(const double* target, int size) noexcept {
     for (int i = 0; i < 3; ++i)
       if (target[i] < cfg_.workspace_min[i] || target[i] > cfg_.workspace_max[i]) return false;
   const Eigen::Map<const Eigen::VectorXd> t(target, size);
-  return ds_->set_target(t);
+  if (!ds_->set_target(t)) return false;
+  if (state_ == State::Checking) check_started_ = false;   // the check starts over for the new target
+  return true;
 }
 
 bool DsPolicy::set_speed_factor(double f) noexcept {
   if (!(f > 0 && f <= cfg_.max_speed_factor)) return false;
   factor_ = f;
+  if (state_ == State::Checking) check_started_ = false;   // the check starts over at the new speed
   return true;
 }
 

@@ -233,9 +233,10 @@ public:
   /// → Stopped (zero command once). Always true.
   bool stop() noexcept;
   /// Moves the attractor (d values). Refused (false) if not finite, wrong size, no model, or (Cartesian) outside the
-  /// workspace box.
+  /// workspace box. While Checking the check starts over; while Running it is not re-checked (the guards apply).
   bool set_target(const double* target, int size) noexcept;
-  /// Speed factor in (0, max_speed_factor]; false otherwise.
+  /// Speed factor in (0, max_speed_factor]; false otherwise. While Checking the check starts over; while Running the
+  /// joint speeds it causes are not re-checked (the limits on the command and the bridge's joint speed check apply).
   bool set_speed_factor(double factor) noexcept;
   /// The orientation to hold [rotation vector, rad, base frame]: the demonstrated one. Without it the orientation
   /// at the start of the check is held. false if not finite.
