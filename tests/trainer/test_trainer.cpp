@@ -14,16 +14,31 @@
 #include <mutex>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 using namespace pbd::trainer;
 namespace fs = std::filesystem;
 
 namespace {
 
+// Folders made by the tests, removed when the executable ends.
+struct Cleanup {
+  std::vector<fs::path> dirs;
+  ~Cleanup() {
+    std::error_code ec;
+    for (const fs::path& d : dirs) fs::remove_all(d, ec);
+  }
+};
+Cleanup& cleanup() {
+  static Cleanup c;
+  return c;
+}
+
 fs::path temp_dir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("pbd_trainer_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
+  cleanup().dirs.push_back(p);
   return p;
 }
 
