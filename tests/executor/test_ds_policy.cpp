@@ -611,9 +611,19 @@ TEST(DsPolicy, TheRealTimePathNeverAllocates) {
     p.set_model(linear_model(space == Space::Cartesian ? 3 : 6, goal, 2.0), l.now_ns);
     Eigen::VectorXd moved = goal;
     moved[0] += 0.02;
+    ExecutorConfig refusing = cfg;
+    refusing.check_max_time_s = 0.05;   // its check refuses (no convergence)
+    DsPolicy r(refusing);
+    r.set_model(linear_model(space == Space::Cartesian ? 3 : 6, goal, 2.0), l.now_ns);
     uint64_t allocations = 0;
     {
       AllocGuard guard;
+      r.start();
+      for (int k = 0; k < 5; ++k) {
+        l.in.safety.stamp_ns = l.now_ns;
+        r.step(l.in, l.dt);
+      }
+      EXPECT_EQ(r.status().reason, Reason::NoConvergence);
       auto tick = [&](double scale, bool ok) {
         l.in.safety.stamp_ns = l.now_ns;
         l.in.safety.speed_scale = scale;
