@@ -667,3 +667,14 @@ TEST(DsPolicy, ATargetMovedDuringTheCheckIsCheckedFromTheStart) {
   EXPECT_EQ(p.last_check().steps, fresh.steps);
   EXPECT_EQ(p.last_check().time_to_converge, fresh.time_to_converge);
 }
+
+TEST(DsPolicy, StatesMapToTheReportedExecutorStates) {
+  EXPECT_EQ(reported_state(State::Checking, Reason::None, false), ReportedState::Idle);
+  EXPECT_EQ(reported_state(State::Running, Reason::None, false), ReportedState::Running);
+  EXPECT_EQ(reported_state(State::Running, Reason::None, true), ReportedState::HeldBySafety);
+  EXPECT_EQ(reported_state(State::Converged, Reason::None, false), ReportedState::Converged);
+  EXPECT_EQ(reported_state(State::Stopped, Reason::StaleSafety, false), ReportedState::StaleInput);
+  EXPECT_EQ(reported_state(State::Stopped, Reason::StoppedByRequest, false), ReportedState::Idle);
+  EXPECT_EQ(reported_state(State::Latched, Reason::ProtectiveStop, false), ReportedState::Error);
+  EXPECT_STREQ(to_string(ReportedState::StaleInput), "EXECUTOR_STALE_INPUT");
+}

@@ -524,6 +524,8 @@ TEST(Recorder, ConfigErrorsNameFieldValueAndLimit) {
   c.dataset = "";
   EXPECT_NE(message(c).find("dataset"), std::string::npos);
   EXPECT_EQ(parse_segmentation("motion"), Segmentation::Motion);
+  EXPECT_EQ(parse_action("discard"), Action::Discard);
+  EXPECT_THROW(parse_action("pause"), std::invalid_argument);
   EXPECT_THROW(parse_segmentation("auto"), std::invalid_argument);
 }
 

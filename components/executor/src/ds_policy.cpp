@@ -164,6 +164,33 @@ const char* to_string(Reason r) {
   return "?";
 }
 
+const char* to_string(ReportedState s) {
+  switch (s) {
+    case ReportedState::Idle: return "EXECUTOR_IDLE";
+    case ReportedState::Running: return "EXECUTOR_RUNNING";
+    case ReportedState::Converged: return "EXECUTOR_CONVERGED";
+    case ReportedState::HeldBySafety: return "EXECUTOR_HELD_BY_SAFETY";
+    case ReportedState::StaleInput: return "EXECUTOR_STALE_INPUT";
+    case ReportedState::Error: return "EXECUTOR_ERROR";
+  }
+  return "?";
+}
+
+ReportedState reported_state(State state, Reason reason, bool held) noexcept {
+  switch (state) {
+    case State::Idle:
+    case State::Checking: return ReportedState::Idle;
+    case State::Running: return held ? ReportedState::HeldBySafety : ReportedState::Running;
+    case State::Converged: return ReportedState::Converged;
+    case State::Stopped:
+      return reason == Reason::StaleState || reason == Reason::StaleModel || reason == Reason::StaleSafety
+                 ? ReportedState::StaleInput
+                 : ReportedState::Idle;
+    case State::Latched: return ReportedState::Error;
+  }
+  return ReportedState::Error;
+}
+
 void validate(const ExecutorConfig& c) {
   positive("max_linear_speed", c.max_linear_speed);
   positive("max_linear_acceleration", c.max_linear_acceleration);

@@ -105,6 +105,12 @@ const char* to_string(Action a) {
   return "?";
 }
 
+Action parse_action(const std::string& name) {
+  for (Action a : {Action::Start, Action::Stop, Action::Discard, Action::Save})
+    if (name == to_string(a)) return a;
+  throw std::invalid_argument("recorder action '" + name + "': must be one of start, stop, discard, save");
+}
+
 void validate(const RecorderConfig& c) {
   if (c.dataset.empty()) throw std::invalid_argument("recorder parameter dataset = '': must be non-empty");
   if (c.dataset.find('/') != std::string::npos || c.dataset == "." || c.dataset == "..")

@@ -212,6 +212,13 @@ struct Status {
   uint64_t commands = 0;                       ///< published commands since construction
 };
 
+/// The IDL's ExecutorState values (Execution.idl), for executor/status.
+enum class ReportedState { Idle, Running, Converged, HeldBySafety, StaleInput, Error };
+const char* to_string(ReportedState s);
+/// Idle/Checking → Idle, Running → Running (HeldBySafety while the safety scale is 0), Converged → Converged, Stopped
+/// for a stale state, model or safety status → StaleInput, other Stopped → Idle, Latched → Error.
+ReportedState reported_state(State state, Reason reason, bool held_by_safety) noexcept;
+
 class DsPolicy {
 public:
   explicit DsPolicy(ExecutorConfig config);

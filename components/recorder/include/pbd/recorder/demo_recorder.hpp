@@ -146,6 +146,8 @@ struct Outcome {
 
 enum class Action { Start, Stop, Discard, Save };
 const char* to_string(Action a);
+/// "start", "stop", "discard", "save" (what `pbd teach` flags and keys map to); throws std::invalid_argument otherwise.
+Action parse_action(const std::string& name);
 
 /// A recorder/control sample, 1:1.
 struct Control {
