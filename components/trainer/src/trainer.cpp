@@ -495,6 +495,7 @@ void TrainerCore::run(Job& job) {
     {
       std::lock_guard<std::mutex> lk(mu_);
       p = latest_;
+      p.elapsed_s = now_s() - job_start_;   // every report takes its time inside sink_mu_: monotonic
     }
     emit(p);
   }
