@@ -1,11 +1,16 @@
 // BridgeCore without DDS or sockets: RTDE package → RobotState, command checks → URScript lines.
 #include <pbd/ur10/bridge_core.hpp>
 #include <pbd/ur10/rtde_fields.hpp>
+#include <pbd/ur/kinematics.hpp>
+#include <pbd/ursim/sim_controller.hpp>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -253,3 +258,112 @@ TEST(BridgeCore, BadLimitsThrow) {
 }
 
 }  // namespace
+
+// ---- the register command program, run by the simulated controller in simulated time (no sockets) ----
+
+namespace {
+
+/// Writes one command into the controller's input registers as the bridge's RTDE recipe would.
+void write_registers(pbd::ursim::Inputs& in, int base, RegisterMode mode, int32_t seq, const std::array<double, 6>& v,
+                     double a, double t) {
+  std::vector<rtde::Value> vals(kRegisterInts + kRegisterDoubles);
+  fill_register_inputs(vals, mode, seq, v, a, t);
+  for (int k = 0; k < kRegisterInts; ++k) in.input_int_register[static_cast<size_t>(base + k)] = vals[static_cast<size_t>(k)].as_int32();
+  for (int k = 0; k < kRegisterDoubles; ++k) {
+    in.input_double_register[static_cast<size_t>(base + k)] = vals[static_cast<size_t>(kRegisterInts + k)].as_double();
+  }
+}
+
+double max_abs(const std::array<double, 6>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+std::string errors(pbd::ursim::SimController& c) {
+  std::string e;
+  for (const auto& m : c.take_messages()) {
+    if (m.kind == pbd::ursim::Message::Kind::RuntimeException) e += m.text + "\n";
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST(RegisterProgram, NamesAndBaseChecks) {
+  const auto n = register_inputs(24);
+  ASSERT_EQ(n.size(), 10u);
+  EXPECT_EQ(n[0], "input_int_register_24");
+  EXPECT_EQ(n[1], "input_int_register_25");
+  EXPECT_EQ(n[2], "input_double_register_24");
+  EXPECT_EQ(n[9], "input_double_register_31");
+  for (const auto& name : n) EXPECT_NE(rtde::find_field(name, rtde::Direction::Input), nullptr) << name;
+  EXPECT_THROW(register_inputs(41), std::invalid_argument);
+  EXPECT_THROW(register_inputs(-1), std::invalid_argument);
+  EXPECT_NE(register_program(0).find("read_input_integer_register(1)"), std::string::npos);
+}
+
+// For both models: a command applies from the next cycle, holds for its horizon t, then the arm decelerates at
+// a to rest (at rest within t + v/a + 2 periods of the command's arrival); a new sequence is a new command;
+// registers that held values before the program started are not a command.
+TEST(RegisterProgram, AppliesEachCommandForItsHorizonThenStopsByItself) {
+  for (pbd::ursim::Model model : {pbd::ursim::Model::UR10, pbd::ursim::Model::UR10e}) {
+    SCOPED_TRACE(model == pbd::ursim::Model::UR10 ? "UR10" : "UR10e");
+    pbd::ursim::SimController c(model);
+    const double dt = c.period();
+    const int base = 24;
+    // A stale command in the registers from an earlier client: never applied.
+    write_registers(c.inputs(), base, RegisterMode::SpeedL, 77, {0.1, 0, 0, 0, 0, 0}, 1.0, 0.5);
+    c.submit_script(register_program(base), 30003);
+    for (int k = 0; k < 20; ++k) c.step(dt);
+    ASSERT_EQ(errors(c), "");
+    EXPECT_TRUE(c.state().program_running);
+    EXPECT_LT(max_abs(c.ground_truth().qd), 1e-12);
+    EXPECT_EQ(c.state().output_int_register[base], 0);   // nothing applied
+
+    const double v = 0.05, a = 0.5, t = 0.05;
+    int32_t seq = 78;
+    // Commands every cycle for 0.5 s: the tool moves at v along x.
+    for (int k = 0; k < static_cast<int>(0.5 / dt); ++k) {
+      write_registers(c.inputs(), base, RegisterMode::SpeedL, seq++, {v, 0, 0, 0, 0, 0}, a, t);
+      c.step(dt);
+      if (k > 0) {
+        ASSERT_EQ(c.ground_truth().command, "speedl") << k;
+        ASSERT_DOUBLE_EQ(c.ground_truth().commanded[0], v) << k;
+      }
+    }
+    EXPECT_EQ(c.state().output_int_register[base], seq - 1);   // the handshake echoes the applied sequence
+    const pbd::ursim::GroundTruth moving = c.ground_truth();
+    const pbd::ur::Vec6 tw = pbd::ur::multiply(
+        pbd::ur::jacobian(pbd::ur::arm(model == pbd::ursim::Model::UR10 ? pbd::ur::Model::UR10 : pbd::ur::Model::UR10e), moving.q),
+        moving.qd);
+    EXPECT_NEAR(tw[0], v, 1e-3);
+    // No more commands: the command holds for t, then zero, at rest within t + v/a (+ 2 periods).
+    const double t_last = moving.time;   // the last command was applied in this cycle
+    double zero_at = -1, rest_at = -1;
+    for (int k = 0; k < static_cast<int>(1.0 / dt); ++k) {
+      c.step(dt);
+      const pbd::ursim::GroundTruth g = c.ground_truth();
+      if (zero_at < 0 && max_abs(g.commanded) == 0) zero_at = g.time;
+      if (rest_at < 0 && max_abs(g.qd) < 1e-12) rest_at = g.time;
+    }
+    ASSERT_GT(zero_at, 0);
+    ASSERT_GT(rest_at, 0);
+    EXPECT_LE(zero_at - t_last, t + dt + 1e-9);
+    EXPECT_GE(zero_at - t_last, t - dt - 1e-9);
+    EXPECT_LE(rest_at - t_last, t + v / a + 2 * dt + 1e-9);
+    ASSERT_EQ(errors(c), "");
+    EXPECT_TRUE(c.state().program_running);   // it holds and waits for the next command
+
+    // A joint velocity command, then the same horizon stop in joint space.
+    write_registers(c.inputs(), base, RegisterMode::SpeedJ, seq++, {0.1, 0, 0, 0, 0, 0}, 2.0, 0.1);
+    const pbd::ursim::GroundTruth before = c.ground_truth();
+    for (int k = 0; k < static_cast<int>(0.08 / dt); ++k) c.step(dt);
+    EXPECT_EQ(c.ground_truth().command, "speedj");
+    EXPECT_GT(c.ground_truth().q[0], before.q[0]);
+    EXPECT_NEAR(c.ground_truth().q[1], before.q[1], 1e-12);
+    for (int k = 0; k < static_cast<int>(0.2 / dt); ++k) c.step(dt);
+    EXPECT_LT(max_abs(c.ground_truth().qd), 1e-12);
+    ASSERT_EQ(errors(c), "");
+  }
+}

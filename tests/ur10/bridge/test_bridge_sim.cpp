@@ -1,6 +1,6 @@
 // ur10_bridge against the simulated controller over real TCP: pbd::ursim::Server over a SimController (UR10,
 // CB3, 125 Hz) on 127.0.0.1, stepped in real time by a thread of the test; a ProcessHost with the bridge and a
-// probe component that reads robot/state and writes commands. DDS domains 90..99.
+// probe component that reads robot/state and writes commands. DDS domains 80..99.
 #include <pbd/component.hpp>
 #include <pbd/runtime.hpp>
 #include <pbd/ur/kinematics.hpp>
@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -53,6 +54,11 @@ public:
     std::lock_guard<std::mutex> l(mu_);
     return freedrive_;
   }
+  /// What the controller reports (copied after every step).
+  pbd::ursim::State state() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return state_;
+  }
   /// Simulated time of the last step in which a joint moved, and of the last URScript command received [s].
   double last_moving_time() const {
     std::lock_guard<std::mutex> l(mu_);
@@ -61,6 +67,11 @@ public:
   double last_command_time() const {
     std::lock_guard<std::mutex> l(mu_);
     return last_command_;
+  }
+  /// Simulated time of the step after which input_int_register_25 (the register path's sequence) last changed.
+  double last_register_time() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return last_register_change_;
   }
   double period() const { return ctl_.period(); }
   /// Paused: the controller stops stepping (no state is sent) while the sockets stay open.
@@ -82,10 +93,17 @@ private:
         const uint64_t commands = truth_.commands_received;
         truth_ = ctl_.ground_truth();
         freedrive_ = ctl_.state().freedrive;
+        state_ = ctl_.state();
         for (double v : truth_.qd) {
           if (std::abs(v) > 1e-9) last_moving_ = truth_.time;
         }
         if (truth_.commands_received != commands) last_command_ = truth_.time;
+        // the register path's sequence register (register_base 24 → input_int_register_25)
+        const int32_t reg = ctl_.inputs().input_int_register[25];
+        if (reg != last_register_) {
+          last_register_ = reg;
+          last_register_change_ = truth_.time;
+        }
       }
       next += period;
       double now = pbd::ur10::net::monotonic_now();
@@ -101,8 +119,10 @@ private:
   std::unique_ptr<pbd::ursim::Server> server_;
   mutable std::mutex mu_;
   GroundTruth truth_;
+  pbd::ursim::State state_;
   bool freedrive_ = false;
-  double last_moving_ = 0, last_command_ = 0;
+  double last_moving_ = 0, last_command_ = 0, last_register_change_ = 0;
+  int32_t last_register_ = 0;
   std::atomic<bool> stop_{false}, paused_{false};
   std::thread th_;
 };
@@ -155,14 +175,19 @@ public:
     return joint_out_.write(jv_);
   }
   pbd::WriteResult control(pbd::msg::RobotCommand c, double value = 0, const std::array<double, 6>& joints = {}) {
-    std::lock_guard<std::mutex> l(mu_);
     pbd::msg::RobotControl m;
-    m.robot_id("ur10");
-    m.seq(++control_seq_);
-    m.stamp_ns(clock().now_ns());
     m.command(c);
     m.value(value);
     m.joints(joints);
+    return control(m);
+  }
+  /// Any request (robot_id, seq, stamp and version filled in).
+  pbd::WriteResult control(pbd::msg::RobotControl m) {
+    std::lock_guard<std::mutex> l(mu_);
+    m.schema_version(pbd::msg::RobotControl_SCHEMA_VERSION);
+    m.robot_id("ur10");
+    m.seq(++control_seq_);
+    m.stamp_ns(clock().now_ns());
     return control_out_.write(m);
   }
 
@@ -187,7 +212,8 @@ bool eventually(const std::function<bool()>& pred, std::chrono::milliseconds tim
   return true;
 }
 
-pbd::Composition composition(int domain, const pbd::ursim::Ports& ports) {
+pbd::Composition composition(int domain, const pbd::ursim::Ports& ports,
+                             const std::map<std::string, pbd::ParamValue>& extra = {}) {
   pbd::Composition c;
   c.name = "ur10-bridge-test";
   c.dds.domain = domain;
@@ -210,6 +236,7 @@ pbd::Composition composition(int domain, const pbd::ursim::Ports& ports) {
                    {"connect_timeout_s", 0.5},
                    {"reconnect_backoff_s", 0.05},
                    {"data_timeout_s", 0.5}};
+  for (const auto& [k, v] : extra) bridge.params[k] = v;
   pbd::ComponentInstance probe;
   probe.type = "test_bridge_probe";
   probe.name = "probe";
@@ -227,7 +254,8 @@ pbd::HostOptions options() {
 
 /// A running host with the bridge and the probe, both active.
 struct Rig {
-  Rig(int domain, const pbd::ursim::Ports& ports) : host(composition(domain, ports), "robot", options()) {
+  Rig(int domain, const pbd::ursim::Ports& ports, const std::map<std::string, pbd::ParamValue>& extra = {})
+      : host(composition(domain, ports, extra), "robot", options()) {
     const pbd::StartReport r = host.start();
     EXPECT_TRUE(r.ok) << r.str();
     bridge = dynamic_cast<pbd::ur10::Ur10Bridge*>(host.component("bridge"));
@@ -512,6 +540,214 @@ TEST(Ur10BridgeSim, FailsWhenTheControllerGoesAwayAndRecoversIdle) {
   ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));
   stream_twist(*rig.probe, 0.05, 0.2);
   EXPECT_TRUE(eventually([&] { return sim->truth().command == "speedl"; }));
+}
+
+std::array<double, 6> tcp_of(const pbd::msg::RobotState& s) {
+  const auto& p = s.tcp_offset().position();
+  const auto& r = s.tcp_offset().rotation();
+  return {p.x(), p.y(), p.z(), r.x(), r.y(), r.z()};
+}
+
+TEST(Ur10BridgeSim, ToolOffsetAndPayloadFromParametersAndRobotControl) {
+  SimThread sim(-1);
+  // From the composition: applied at the connection, reported in robot/state, used by the controller's FK.
+  Rig rig(98, sim.ports(), {{"tcp_offset", std::vector<double>{0, 0, 0.15, 0, 0, 0}},
+                            {"payload", std::vector<double>{2.5, 0, 0.01, 0.06}}});
+  ASSERT_TRUE(rig.bridge && rig.probe);
+  ASSERT_TRUE(eventually([&] { return std::abs(rig.probe->last().payload_mass() - 2.5) < 1e-12; }));
+  pbd::msg::RobotState s = rig.probe->last();
+  EXPECT_EQ(s.schema_version(), 2u);
+  EXPECT_EQ(tcp_of(s), (std::array<double, 6>{0, 0, 0.15, 0, 0, 0}));
+  EXPECT_DOUBLE_EQ(s.payload_cog().y(), 0.01);
+  EXPECT_DOUBLE_EQ(s.payload_cog().z(), 0.06);
+  EXPECT_DOUBLE_EQ(sim.state().payload, 2.5);
+  EXPECT_EQ(rig.bridge->stats().tool_updates, 1u);
+  const pbd::ur::Arm& arm = pbd::ur::arm(pbd::ur::Model::UR10);
+  const pbd::ur::Vec6 q{s.q()[0], s.q()[1], s.q()[2], s.q()[3], s.q()[4], s.q()[5]};
+  const pbd::ur::Vec6 fk = pbd::ur::forward_pose(arm, q, {0, 0, 0.15, 0, 0, 0});
+  EXPECT_NEAR(s.tcp_pose().position().x(), fk[0], 1e-9);
+  EXPECT_NEAR(s.tcp_pose().position().y(), fk[1], 1e-9);
+  EXPECT_NEAR(s.tcp_pose().position().z(), fk[2], 1e-9);
+  EXPECT_GT(std::abs(fk[1] - pbd::ur::forward_pose(arm, q)[1]) + std::abs(fk[2] - pbd::ur::forward_pose(arm, q)[2]), 0.1);
+
+  // Through robot/control, also while not started (it moves nothing).
+  pbd::msg::RobotControl m;
+  m.command(pbd::msg::ROBOT_SET_TCP);
+  m.tcp_offset().position().z(0.2);
+  m.tcp_offset().rotation().z(0.5);
+  ASSERT_EQ(rig.probe->control(m), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return std::abs(rig.probe->last().tcp_offset().position().z() - 0.2) < 1e-12; }));
+  EXPECT_DOUBLE_EQ(rig.probe->last().tcp_offset().rotation().z(), 0.5);
+  EXPECT_DOUBLE_EQ(rig.probe->last().payload_mass(), 2.5);   // only the TCP changed
+  m = {};
+  m.command(pbd::msg::ROBOT_SET_PAYLOAD);
+  m.payload_mass(1.25);
+  m.payload_cog().x(0.02);
+  ASSERT_EQ(rig.probe->control(m), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return std::abs(rig.probe->last().payload_mass() - 1.25) < 1e-12; }));
+  EXPECT_DOUBLE_EQ(rig.probe->last().payload_cog().x(), 0.02);
+  EXPECT_DOUBLE_EQ(sim.state().tcp_offset[2], 0.2);
+
+  // Out of range or not finite: refused and counted, nothing sent.
+  const uint64_t updates = rig.bridge->stats().tool_updates;
+  m.payload_mass(25.0);   // over the UR10's 10 kg
+  ASSERT_EQ(rig.probe->control(m), pbd::WriteResult::Ok);
+  m.command(pbd::msg::ROBOT_SET_TCP);
+  m.tcp_offset().position().x(std::numeric_limits<double>::infinity());
+  ASSERT_EQ(rig.probe->control(m), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().controls_refused == 2; }));
+  EXPECT_EQ(rig.bridge->stats().tool_updates, updates);
+  EXPECT_DOUBLE_EQ(sim.state().payload, 1.25);
+  EXPECT_FALSE(rig.bridge->stats().started);
+  EXPECT_EQ(sim.truth().commands_received, updates + 1);   // the tool programs and activation's stopl only
+  EXPECT_LT(joint_speed(sim.truth()), 1e-9);
+}
+
+TEST(Ur10BridgeSim, ConfigureRefusesABadToolParameter) {
+  SimThread sim(-1);
+  pbd::Composition c = composition(80, sim.ports(), {{"payload", std::vector<double>{2.5, 0, 0}}});
+  c.processes[0].on_component_error = pbd::ErrorPolicy::Stay;
+  pbd::ProcessHost host(c, "robot", options());
+  const pbd::StartReport r = host.start();
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.str().find("parameter `payload` needs 4 numbers"), std::string::npos) << r.str();
+  host.shutdown();
+}
+
+TEST(Ur10BridgeSim, PowerOffPowerOnAndBrakeReleaseThroughTheDashboard) {
+  pbd::ursim::SimOptions o;
+  o.power_on_delay = 0.05;
+  o.brake_release_delay = 0.05;
+  SimThread sim(-1, o);
+  Rig rig(81, sim.ports());
+  ASSERT_TRUE(rig.bridge && rig.probe);
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));
+  ASSERT_TRUE(eventually([&] { return rig.probe->last().robot_mode() == pbd::msg::ROBOT_MODE_RUNNING; }));
+
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_POWER_OFF), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.probe->last().robot_mode() == pbd::msg::ROBOT_MODE_POWER_OFF; }));
+  EXPECT_FALSE(rig.bridge->stats().started);   // powering off disarms
+  EXPECT_EQ(rig.probe->last().robot_status_bits() & 1u, 0u);
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_POWER_ON), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.probe->last().robot_mode() == pbd::msg::ROBOT_MODE_IDLE; }));
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_BRAKE_RELEASE), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.probe->last().robot_mode() == pbd::msg::ROBOT_MODE_RUNNING; }));
+  EXPECT_EQ(rig.bridge->stats().controls_refused, 0u);
+  EXPECT_EQ(rig.bridge_state(), pbd::LifecycleState::Active);
+  EXPECT_FALSE(rig.bridge->stats().started);   // idle until the next START
+}
+
+const std::map<std::string, pbd::ParamValue> kRegisters{{"command_path", std::string("rtde_registers")}};
+
+TEST(Ur10BridgeSim, RegisterPathTwistMovesTheArmAndItStopsWithoutCommands) {
+  SimThread sim(-1);
+  Rig rig(82, sim.ports(), kRegisters);
+  ASSERT_TRUE(rig.bridge && rig.probe);
+  // Not started: refused, nothing uploaded.
+  rig.probe->twist(0.05);
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().refused_not_started >= 1; }));
+  EXPECT_EQ(rig.bridge->stats().program_uploads, 0u);
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));
+  EXPECT_EQ(rig.bridge->stats().program_uploads, 1u);
+  ASSERT_TRUE(eventually([&] { return sim.state().program_name == "pbd_rtde_control" && sim.state().program_running; }));
+  const uint64_t programs = sim.truth().commands_received;
+  rig.probe->twist(std::numeric_limits<double>::quiet_NaN());
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().refused_non_finite == 1; }));
+  EXPECT_EQ(rig.bridge->stats().commands_sent, 0u);
+
+  const GroundTruth g0 = sim.truth();
+  const double v = 0.05;
+  stream_twist(*rig.probe, v, 1.0);
+  const GroundTruth g1 = sim.truth();
+  EXPECT_EQ(g1.command, "speedl");
+  EXPECT_NEAR(g1.commanded[0], v, 1e-12);
+  const double dx = g1.tcp_pose[0] - g0.tcp_pose[0];
+  const double dt = g1.time - g0.time;
+  EXPECT_GT(dx, 0.5 * v * dt);
+  EXPECT_LT(dx, 1.05 * v * dt);
+  EXPECT_NEAR(g1.tcp_pose[1], g0.tcp_pose[1], 2e-3);
+  EXPECT_NEAR(g1.tcp_pose[2], g0.tcp_pose[2], 2e-3);
+  // Every command went through the registers: no URScript was sent after the program.
+  EXPECT_EQ(sim.truth().commands_received, programs);
+  EXPECT_GT(rig.bridge->stats().commands_sent, 50u);
+
+  // No more commands: at rest within horizon + v/a of the last register write (+ a few periods).
+  ASSERT_TRUE(eventually([&] { return joint_speed(sim.truth()) < 1e-9 && sim.truth().time > sim.last_moving_time() + 0.1; }));
+  const double stop_time = sim.last_moving_time() - sim.last_register_time();
+  EXPECT_GT(stop_time, 0.05);
+  EXPECT_LT(stop_time, 0.05 + v / 0.5 + 3 * sim.period());
+  EXPECT_TRUE(sim.state().program_running);   // it holds, waiting for the next command
+  EXPECT_EQ(rig.bridge->stats().program_uploads, 1u);
+}
+
+TEST(Ur10BridgeSim, RegisterPathJointVelocityAndAMoveThatAbortsTheProgram) {
+  SimThread sim(-1);
+  Rig rig(83, sim.ports(), kRegisters);
+  ASSERT_TRUE(rig.bridge && rig.probe);
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));
+  const GroundTruth g0 = sim.truth();
+  auto stream_joint = [&](double qd0, double seconds) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    auto next = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() < end) {
+      rig.probe->joint(qd0);
+      next += 8ms;
+      std::this_thread::sleep_until(next);
+    }
+  };
+  stream_joint(0.1, 0.3);
+  EXPECT_EQ(sim.truth().command, "speedj");
+  EXPECT_GT(sim.truth().q[0], g0.q[0] + 0.005);
+  EXPECT_NEAR(sim.truth().q[1], g0.q[1], 1e-9);
+  ASSERT_TRUE(eventually([&] { return joint_speed(sim.truth()) < 1e-9; }));
+
+  // movej is a line statement: it replaces the register program, which is uploaded again with the next command.
+  std::array<double, 6> target{};
+  for (size_t j = 0; j < 6; ++j) target[j] = sim.truth().q[j];
+  target[0] -= 0.05;
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_MOVE_JOINTS, 0, target), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return sim.truth().command == "movej"; }));
+  ASSERT_TRUE(eventually([&] { return std::abs(sim.truth().q[0] - target[0]) < 1e-4 && joint_speed(sim.truth()) < 1e-9; }));
+  EXPECT_EQ(rig.bridge->stats().program_uploads, 1u);
+  const double q0 = sim.truth().q[0];
+  stream_joint(-0.1, 0.3);
+  EXPECT_EQ(rig.bridge->stats().program_uploads, 2u);
+  EXPECT_EQ(sim.truth().command, "speedj");
+  EXPECT_LT(sim.truth().q[0], q0 - 0.005);
+  ASSERT_TRUE(eventually([&] { return joint_speed(sim.truth()) < 1e-9; }));
+
+  // STOP aborts it too (a stopl statement replaces the program).
+  const uint64_t received = sim.truth().commands_received;
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_STOP), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return !rig.bridge->stats().started && sim.truth().commands_received > received; }));
+  EXPECT_TRUE(eventually([&] { return sim.state().program_name != "pbd_rtde_control" || !sim.state().program_running; }));
+  EXPECT_LT(joint_speed(sim.truth()), 1e-9);
+}
+
+TEST(Ur10BridgeSim, RegisterPathAProtectiveStopEndsTheProgramAndUnlockAndCommandsResume) {
+  pbd::ursim::SimOptions o;
+  o.protective_stop_unlock_delay = 0.05;
+  SimThread sim(-1, o);
+  Rig rig(84, sim.ports(), kRegisters);
+  ASSERT_TRUE(rig.bridge && rig.probe);
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started && sim.state().program_running; }));
+  pbd::ur10::net::ConnectResult c = pbd::ur10::net::connect_tcp("127.0.0.1", sim.ports().secondary, 2.0);
+  ASSERT_TRUE(c.ok()) << c.error;
+  const std::string line = "sec stopper():\n  protective_stop()\nend\n";
+  ASSERT_TRUE(pbd::ur10::net::send_all(c.socket, line.data(), line.size(), 2.0));
+  ASSERT_TRUE(eventually([&] { return rig.probe->last().protective_stop() && !sim.state().program_running; }));
+  const double t_stop = sim.truth().time;
+  ASSERT_TRUE(eventually([&] { return sim.truth().time > t_stop + 0.1; }));
+  ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_UNLOCK_PROTECTIVE_STOP), pbd::WriteResult::Ok);
+  ASSERT_TRUE(eventually([&] { return !rig.probe->last().protective_stop(); }));
+  stream_twist(*rig.probe, 0.03, 0.5);
+  EXPECT_EQ(rig.bridge->stats().program_uploads, 2u);
+  EXPECT_EQ(sim.truth().command, "speedl");
+  EXPECT_NEAR(sim.truth().commanded[0], 0.03, 1e-12);
 }
 
 }  // namespace

@@ -60,8 +60,66 @@ const std::vector<std::string>& bridge_outputs() {
       "timestamp",         "actual_q",           "actual_qd",        "actual_TCP_pose",     "actual_TCP_speed",
       "target_q",          "target_qd",          "actual_current",   "joint_temperatures",  "actual_TCP_force",
       "robot_mode",        "safety_mode",        "runtime_state",    "robot_status_bits",   "safety_status_bits",
-      "speed_scaling",     "target_speed_fraction", "target_TCP_pose"};
+      "speed_scaling",     "target_speed_fraction", "target_TCP_pose", "tcp_offset",     "payload",
+      "payload_cog"};
   return names;
+}
+
+std::vector<std::string> register_inputs(int base) {
+  if (base < 0 || base + kRegisterDoubles > 48) {
+    throw std::invalid_argument("ur10_bridge: register base " + std::to_string(base) + " outside [0, " +
+                                std::to_string(48 - kRegisterDoubles) + "]");
+  }
+  std::vector<std::string> n;
+  for (int k = 0; k < kRegisterInts; ++k) n.push_back("input_int_register_" + std::to_string(base + k));
+  for (int k = 0; k < kRegisterDoubles; ++k) n.push_back("input_double_register_" + std::to_string(base + k));
+  return n;
+}
+
+std::string register_program(int base) {
+  register_inputs(base);   // checks the base
+  const std::string B = std::to_string(base), B1 = std::to_string(base + 1);
+  auto f = [&](int k) { return "read_input_float_register(" + std::to_string(base + k) + ")"; };
+  std::string p;
+  p += "def pbd_rtde_control():\n";
+  p += "  # ur10_bridge command program: reads input registers " + B + ".. every cycle (see bridge_core.hpp)\n";
+  p += "  done = read_input_integer_register(" + B1 + ")\n";   // what is there now is not a command
+  p += "  mode = 0\n  v = [0, 0, 0, 0, 0, 0]\n  zero = [0, 0, 0, 0, 0, 0]\n  a = 1.0\n  t = 0.0\n  age = 0.0\n";
+  p += "  moving = False\n  dt = get_steptime()\n";
+  p += "  while True:\n";
+  p += "    seq = read_input_integer_register(" + B1 + ")\n";
+  p += "    if seq != done:\n";
+  p += "      done = seq\n";
+  p += "      mode = read_input_integer_register(" + B + ")\n";
+  p += "      v = [" + f(0) + ", " + f(1) + ", " + f(2) + ", " + f(3) + ", " + f(4) + ", " + f(5) + "]\n";
+  p += "      a = " + f(6) + "\n";
+  p += "      t = " + f(7) + "\n";
+  p += "      age = 0.0\n";
+  p += "      write_output_integer_register(" + B + ", seq)\n";
+  p += "    end\n";
+  p += "    if age < t and mode == 1:\n";
+  p += "      speedl(v, a, dt)\n      moving = True\n";
+  p += "    elif age < t and mode == 2:\n";
+  p += "      speedj(v, a, dt)\n      moving = True\n";
+  p += "    elif moving and not is_steady():\n";   // the horizon passed (or hold): decelerate at a
+  p += "      if mode == 2:\n        speedj(zero, a, dt)\n      else:\n        speedl(zero, a, dt)\n      end\n";
+  p += "    else:\n";
+  p += "      moving = False\n      sync()\n";
+  p += "    end\n";
+  p += "    age = age + dt\n";
+  p += "  end\n";
+  p += "end\n";
+  return p;
+}
+
+void fill_register_inputs(std::vector<rtde::Value>& in, RegisterMode mode, int32_t seq, const std::array<double, 6>& v,
+                          double a, double t) {
+  if (in.size() < static_cast<size_t>(kRegisterInts + kRegisterDoubles)) return;
+  in[0].i[0] = static_cast<int32_t>(mode);
+  in[1].i[0] = seq;
+  for (size_t k = 0; k < 6; ++k) in[2 + k].d[0] = v[k];
+  in[8].d[0] = a;
+  in[9].d[0] = t;
 }
 
 const char* to_string(CommandStatus s) {
@@ -132,6 +190,9 @@ void BridgeCore::bind(const rtde::Recipe& r) {
   i_scaling_ = r.index_of("speed_scaling");
   i_fraction_ = r.index_of("target_speed_fraction");
   i_target_pose_ = r.index_of("target_TCP_pose");
+  i_tcp_offset_ = r.index_of("tcp_offset");
+  i_payload_ = r.index_of("payload");
+  i_payload_cog_ = r.index_of("payload_cog");
 }
 
 void BridgeCore::fill_state(const std::vector<rtde::Value>& v, int64_t stamp_ns, uint32_t controller_major,
@@ -180,6 +241,17 @@ void BridgeCore::fill_state(const std::vector<rtde::Value>& v, int64_t stamp_ns,
   s.freedrive(freedrive());
   s.protective_stop(safety == kSafetyProtectiveStop || (safety_bits & kSafetyBitProtectiveStop) != 0);
   s.controller_major(controller_major);
+  pose(v, i_tcp_offset_, s.tcp_offset());
+  s.payload_mass(num(v, i_payload_));
+  if (const rtde::Value* c = at(v, i_payload_cog_)) {
+    s.payload_cog().x(c->d[0]);
+    s.payload_cog().y(c->d[1]);
+    s.payload_cog().z(c->d[2]);
+  } else {
+    s.payload_cog().x(0);
+    s.payload_cog().y(0);
+    s.payload_cog().z(0);
+  }
 }
 
 CommandResult BridgeCore::counted(CommandResult r) {
@@ -215,19 +287,19 @@ CommandResult BridgeCore::check_common(const char* robot_id, int64_t stamp_ns, d
   return r;
 }
 
-CommandResult BridgeCore::twist_to_script(const pbd::msg::TwistCommand& cmd, int64_t now_ns, std::string& out) {
+CommandResult BridgeCore::check_twist(const pbd::msg::TwistCommand& cmd, int64_t now_ns, urscript::Vec6& xd,
+                                     double& a, double& t) {
   if (!started_) return counted({CommandStatus::NotStarted, "", -1, 0, 0});
   if (freedrive()) return counted({CommandStatus::Freedrive, "", -1, 0, 0});
   const auto& l = cmd.twist().linear();
   const auto& w = cmd.twist().angular();
-  const urscript::Vec6 xd{l.x(), l.y(), l.z(), w.x(), w.y(), w.z()};
+  xd = {l.x(), l.y(), l.z(), w.x(), w.y(), w.z()};
   for (int k = 0; k < 6; ++k) {
     if (!finite(xd[static_cast<size_t>(k)])) {
       return counted({CommandStatus::NonFinite, k < 3 ? "twist.linear" : "twist.angular", k % 3,
                       xd[static_cast<size_t>(k)], 0});
     }
   }
-  double a = 0, t = 0;
   CommandResult r = check_common(cmd.robot_id().c_str(), cmd.stamp_ns(), cmd.acceleration(), cmd.horizon_s(),
                                  limits_.linear_acceleration, now_ns, a, t);
   if (!r.ok()) return counted(r);
@@ -237,20 +309,27 @@ CommandResult BridgeCore::twist_to_script(const pbd::msg::TwistCommand& cmd, int
   if (om > limits_.max_angular_speed) {
     return counted({CommandStatus::OverLimit, "twist.angular", -1, om, limits_.max_angular_speed});
   }
-  const urscript::Status st = urscript::speedl(out, xd, a, t);
-  if (!st.ok()) return counted({CommandStatus::NonFinite, "speedl", st.element, st.value, 0});   // unreachable
   return counted(r);
 }
 
-CommandResult BridgeCore::joint_velocity_to_script(const pbd::msg::JointVelocityCommand& cmd, int64_t now_ns,
-                                                   std::string& out) {
+CommandResult BridgeCore::twist_to_script(const pbd::msg::TwistCommand& cmd, int64_t now_ns, std::string& out) {
+  urscript::Vec6 xd{};
+  double a = 0, t = 0;
+  CommandResult r = check_twist(cmd, now_ns, xd, a, t);
+  if (!r.ok()) return r;
+  const urscript::Status st = urscript::speedl(out, xd, a, t);
+  if (!st.ok()) return {CommandStatus::NonFinite, "speedl", st.element, st.value, 0};   // unreachable
+  return r;
+}
+
+CommandResult BridgeCore::check_joint_velocity(const pbd::msg::JointVelocityCommand& cmd, int64_t now_ns,
+                                              urscript::Vec6& v, double& a, double& t) {
   if (!started_) return counted({CommandStatus::NotStarted, "", -1, 0, 0});
   if (freedrive()) return counted({CommandStatus::Freedrive, "", -1, 0, 0});
   const auto& qd = cmd.qd();
   for (int k = 0; k < 6; ++k) {
     if (!finite(qd[static_cast<size_t>(k)])) return counted({CommandStatus::NonFinite, "qd", k, qd[static_cast<size_t>(k)], 0});
   }
-  double a = 0, t = 0;
   CommandResult r = check_common(cmd.robot_id().c_str(), cmd.stamp_ns(), cmd.acceleration(), cmd.horizon_s(),
                                  limits_.joint_acceleration, now_ns, a, t);
   if (!r.ok()) return counted(r);
@@ -260,10 +339,19 @@ CommandResult BridgeCore::joint_velocity_to_script(const pbd::msg::JointVelocity
       return counted({CommandStatus::OverLimit, "qd", k, x, joint_speed_max_[static_cast<size_t>(k)]});
     }
   }
-  const urscript::Vec6 v{qd[0], qd[1], qd[2], qd[3], qd[4], qd[5]};
-  const urscript::Status st = urscript::speedj(out, v, a, t);
-  if (!st.ok()) return counted({CommandStatus::NonFinite, "speedj", st.element, st.value, 0});
+  v = {qd[0], qd[1], qd[2], qd[3], qd[4], qd[5]};
   return counted(r);
+}
+
+CommandResult BridgeCore::joint_velocity_to_script(const pbd::msg::JointVelocityCommand& cmd, int64_t now_ns,
+                                                   std::string& out) {
+  urscript::Vec6 v{};
+  double a = 0, t = 0;
+  CommandResult r = check_joint_velocity(cmd, now_ns, v, a, t);
+  if (!r.ok()) return r;
+  const urscript::Status st = urscript::speedj(out, v, a, t);
+  if (!st.ok()) return {CommandStatus::NonFinite, "speedj", st.element, st.value, 0};
+  return r;
 }
 
 }  // namespace pbd::ur10

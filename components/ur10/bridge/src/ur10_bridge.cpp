@@ -4,6 +4,7 @@
 #include <pbd/ur10/dashboard.hpp>
 #include <pbd/ur10/urscript.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -13,6 +14,37 @@ namespace pbd::ur10 {
 
 namespace {
 std::string endpoint(const std::string& host, uint16_t port) { return host + ":" + std::to_string(port); }
+
+constexpr double kMaxToolDistance = 1.0;   // |TCP offset position| and |payload cog| bound [m] (sanity, not UR's)
+
+double max_payload(const std::string& model) { return model == "ur10e" ? 12.5 : 10.0; }   // rated payload [kg]
+
+bool all_finite(const double* v, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+/// "" when the TCP offset is acceptable, else why not.
+std::string check_tcp(const std::array<double, 6>& t) {
+  if (!all_finite(t.data(), 6)) return "tcp offset has a value that is not finite";
+  const double d = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+  if (d > kMaxToolDistance) return "tcp offset position |" + std::to_string(d) + "| m is over 1 m";
+  return "";
+}
+
+/// "" when the payload (mass, cog) is acceptable for `model`, else why not.
+std::string check_payload(const std::array<double, 4>& p, const std::string& model) {
+  if (!all_finite(p.data(), 4)) return "payload has a value that is not finite";
+  if (p[0] < 0 || p[0] > max_payload(model)) {
+    return "payload mass " + std::to_string(p[0]) + " kg is outside [0, " + std::to_string(max_payload(model)).substr(0, 4) +
+           "] (" + model + ")";
+  }
+  const double d = std::sqrt(p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
+  if (d > kMaxToolDistance) return "payload cog |" + std::to_string(d) + "| m is over 1 m";
+  return "";
+}
 }  // namespace
 
 void Ur10Bridge::declare(pbd::Declare<Ur10Bridge>& d) {
@@ -42,6 +74,15 @@ void Ur10Bridge::declare(pbd::Declare<Ur10Bridge>& d) {
              "pause between connection attempts within connect_timeout_s")
       .param("data_timeout_s", &Params::data_timeout_s, "s", 0.05, 10.0, "no RTDE package for this long: connection lost")
       .param("speed_slider", &Params::speed_slider, "set up the RTDE speed slider input (SPEED_SLIDER requests)")
+      .choice("command_path", &Params::command_path, {"script_lines", "rtde_registers"},
+              "velocity commands as one URScript speedl/speedj line each (script_lines) or through RTDE input registers "
+              "read by an uploaded program (rtde_registers)")
+      .param("register_base", &Params::register_base, "1", 0.0, 40.0,
+             "rtde_registers: input int registers B, B+1 and double registers B..B+7 (output int B echoes)")
+      .param("tcp_offset", &Params::tcp_offset,
+             "[x, y, z, rx, ry, rz] TCP from the flange [m, rad], set_tcp at every connection (empty: the controller's)")
+      .param("payload", &Params::payload,
+             "[mass kg, cog x, y, z m] set_payload at every connection (empty: the controller's)")
       .write("state", &Ur10Bridge::state_out_, "robot/state", pbd::QosSpec::state_stream(),
              "one RobotState per RTDE package, also while inactive")
       .when_inactive()
@@ -76,10 +117,44 @@ void Ur10Bridge::on_configure() {
   core_->set_started(false);
   core_->set_script_freedrive(false);
   line_.reserve(256);
+  if (!tool_from_params_) {   // the first configure; afterwards the kept values (ROBOT_SET_TCP/PAYLOAD) win
+    if (!p.tcp_offset.empty()) {
+      if (p.tcp_offset.size() != 6) {
+        throw std::invalid_argument("ur10_bridge: parameter `tcp_offset` needs 6 numbers [x, y, z, rx, ry, rz], got " +
+                                    std::to_string(p.tcp_offset.size()));
+      }
+      std::array<double, 6> t{};
+      std::copy(p.tcp_offset.begin(), p.tcp_offset.end(), t.begin());
+      const std::string why = check_tcp(t);
+      if (!why.empty()) throw std::invalid_argument("ur10_bridge: parameter `tcp_offset`: " + why);
+      tcp_ = t;
+    }
+    if (!p.payload.empty()) {
+      if (p.payload.size() != 4) {
+        throw std::invalid_argument("ur10_bridge: parameter `payload` needs 4 numbers [mass, cog_x, cog_y, cog_z], got " +
+                                    std::to_string(p.payload.size()));
+      }
+      std::array<double, 4> m{};
+      std::copy(p.payload.begin(), p.payload.end(), m.begin());
+      const std::string why = check_payload(m, p.model);
+      if (!why.empty()) throw std::invalid_argument("ur10_bridge: parameter `payload`: " + why);
+      payload_ = m;
+    }
+    tool_from_params_ = true;
+  }
   state_.robot_id(p.robot_id);
 
+  registers_ = p.command_path == "rtde_registers";
   twist_in_.on_sample([this](const pbd::msg::TwistCommand& c, const pbd::SampleInfo&) {
     if (failed_) return;
+    if (registers_) {
+      std::array<double, 6> v{};
+      double a = 0, t = 0;
+      const CommandResult r = core_->check_twist(c, clock().now_ns(), v, a, t);
+      if (!r.ok()) return note(r, "twist");
+      if (send_registers(RegisterMode::SpeedL, v, a, t)) sent_.fetch_add(1);
+      return;
+    }
     line_.clear();
     const CommandResult r = core_->twist_to_script(c, clock().now_ns(), line_);
     if (!r.ok()) {
@@ -90,6 +165,14 @@ void Ur10Bridge::on_configure() {
   });
   joint_in_.on_sample([this](const pbd::msg::JointVelocityCommand& c, const pbd::SampleInfo&) {
     if (failed_) return;
+    if (registers_) {
+      std::array<double, 6> v{};
+      double a = 0, t = 0;
+      const CommandResult r = core_->check_joint_velocity(c, clock().now_ns(), v, a, t);
+      if (!r.ok()) return note(r, "joint velocity");
+      if (send_registers(RegisterMode::SpeedJ, v, a, t)) sent_.fetch_add(1);
+      return;
+    }
     line_.clear();
     const CommandResult r = core_->joint_velocity_to_script(c, clock().now_ns(), line_);
     if (!r.ok()) {
@@ -111,6 +194,11 @@ void Ur10Bridge::connect() {
   cfg.frequency = p.frequency;
   if (p.speed_slider) {
     cfg.inputs = {{"speed_slider_mask", "speed_slider_fraction"}};
+  }
+  program_running_ = false;
+  if (registers_) {
+    register_recipe_ = cfg.inputs.size();
+    cfg.inputs.push_back(register_inputs(static_cast<int>(p.register_base)));
   }
   cfg.reply_timeout = std::max(0.5, p.connect_timeout_s);
   const double deadline = net::monotonic_now() + p.connect_timeout_s;
@@ -160,10 +248,11 @@ void Ur10Bridge::connect() {
   });
   connects_.fetch_add(1);
   connected_.store(true);
+  if (tcp_ || payload_) send_tool();
   const auto& v = rtde_->session().controller_version();
   log().info("connected to " + p.host + " (URControl " + std::to_string(v.major) + "." + std::to_string(v.minor) +
              ", RTDE v" + std::to_string(rtde_->session().protocol()) + " at " + std::to_string(p.frequency).substr(0, 5) +
-             " Hz, URScript on " + std::to_string(sport) + "); idle until START");
+             " Hz, URScript on " + std::to_string(sport) + ", commands as " + p.command_path + "); idle until START");
 }
 
 void Ur10Bridge::publish(const std::vector<rtde::Value>& values) {
@@ -172,6 +261,45 @@ void Ur10Bridge::publish(const std::vector<rtde::Value>& values) {
   if (state_out_.write(state_) == pbd::WriteResult::Ok) {
     states_.fetch_add(1);
   }
+  // rtde_registers: a program that stopped (protective stop, another client's program, the pendant) is
+  // uploaded again with the next command. A few packages of grace: it starts at the controller's next cycle.
+  if (program_running_ && core_->states() > program_state_seq_ + 10 &&
+      (state_.runtime_state() != pbd::msg::RUNTIME_STATE_PLAYING || state_.protective_stop())) {
+    program_running_ = false;
+    log().info("the register command program is no longer running; it is uploaded again with the next command");
+  }
+}
+
+bool Ur10Bridge::upload_program() {
+  // Hold values first (mode 0, zero velocity, no horizon): whatever the registers held before is never applied.
+  register_seq_ += 1;
+  fill_register_inputs(rtde_->session().input_values(register_recipe_), RegisterMode::Hold, register_seq_, {}, 0, 0);
+  if (!rtde_->session().send_inputs(register_recipe_) || !rtde_->flush(0.05)) {
+    lost("RTDE connection to " + endpoint(params().host, port(params().rtde_port)) + " lost (register write failed)");
+    return false;
+  }
+  if (!send_script(register_program(static_cast<int>(params().register_base)))) return false;
+  program_running_ = true;
+  program_state_seq_ = core_->states();
+  program_uploads_.fetch_add(1);
+  return true;
+}
+
+bool Ur10Bridge::send_registers(RegisterMode mode, const std::array<double, 6>& v, double a, double t) {
+  if (!rtde_) return false;
+  if (!program_running_ && !upload_program()) return false;
+  register_seq_ += 1;
+  fill_register_inputs(rtde_->session().input_values(register_recipe_), mode, register_seq_, v, a, t);
+  if (!rtde_->session().send_inputs(register_recipe_) || !rtde_->flush(0.05)) {
+    lost("RTDE connection to " + endpoint(params().host, port(params().rtde_port)) + " lost (register write failed)");
+    return false;
+  }
+  return true;
+}
+
+bool Ur10Bridge::script_replaces_program(const std::string& text) {
+  program_running_ = false;   // a line statement or a `def` aborts the register program
+  return send_script(text);
 }
 
 void Ur10Bridge::on_rtde_readable() {
@@ -225,7 +353,7 @@ bool Ur10Bridge::send_script(const std::string& text) {
 void Ur10Bridge::stop_arm() {
   line_.clear();
   urscript::stopl(line_, params().stop_acceleration);
-  send_script(line_);
+  script_replaces_program(line_);
 }
 
 void Ur10Bridge::note(const CommandResult& r, const char* what) {
@@ -323,12 +451,12 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
   switch (c.command()) {
     case pbd::msg::ROBOT_START:
       if (core_->freedrive()) {
-        log().warn("START refused: the arm is in freedrive");
-        return;
+        return refuse_control("START refused: the arm is in freedrive");
       }
       core_->set_started(true);
       started_.store(true);
       ctx().arm_motion(true);
+      if (registers_ && !upload_program()) return;
       log().info("started: velocity commands accepted");
       return;
     case pbd::msg::ROBOT_STOP:
@@ -346,7 +474,7 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
       std::string body;
       urscript::freedrive_mode(body);
       body += "while True:\nsync()\nend\n";
-      if (send_script(urscript::program("pbd_freedrive", body))) {
+      if (script_replaces_program(urscript::program("pbd_freedrive", body))) {
         core_->set_script_freedrive(true);
         log().info("freedrive on (velocity commands refused)");
       }
@@ -355,7 +483,7 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
     case pbd::msg::ROBOT_FREEDRIVE_OFF: {
       std::string body;
       urscript::end_freedrive_mode(body);
-      if (send_script(urscript::program("pbd_end_freedrive", body))) {
+      if (script_replaces_program(urscript::program("pbd_end_freedrive", body))) {
         core_->set_script_freedrive(false);
         log().info("freedrive off; idle until START");
       }
@@ -370,8 +498,8 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
     case pbd::msg::ROBOT_SPEED_SLIDER: {
       const double f = c.value();
       if (!p.speed_slider || !std::isfinite(f) || f < 0 || f > 1) {
-        log().warn("SPEED_SLIDER refused: value " + std::to_string(f) + (p.speed_slider ? " outside [0, 1]" : " (speed_slider is off)"));
-        return;
+        return refuse_control("SPEED_SLIDER refused: value " + std::to_string(f) +
+                              (p.speed_slider ? " outside [0, 1]" : " (speed_slider is off)"));
       }
       auto& in = rtde_->session().input_values(0);
       in[0] = rtde::Value::of_uint32(1);
@@ -382,8 +510,7 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
     case pbd::msg::ROBOT_MOVE_JOINTS:
     case pbd::msg::ROBOT_MOVE_LINEAR: {
       if (!core_->started() || core_->freedrive()) {
-        log().warn("move refused: not started (or in freedrive)");
-        return;
+        return refuse_control("move refused: not started (or in freedrive)");
       }
       line_.clear();
       urscript::Status st;
@@ -396,14 +523,75 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
         st = urscript::movel(line_, {ps.x(), ps.y(), ps.z(), r.x(), r.y(), r.z()}, p.linear_acceleration, p.move_linear_speed);
       }
       if (!st.ok()) {
-        log().warn("move refused: " + st.to_string());
-        return;
+        return refuse_control("move refused: " + st.to_string());
       }
-      send_script(line_);
+      script_replaces_program(line_);
       return;
     }
+    case pbd::msg::ROBOT_SET_TCP: {
+      const auto& ps = c.tcp_offset().position();
+      const auto& r = c.tcp_offset().rotation();
+      const std::array<double, 6> t{ps.x(), ps.y(), ps.z(), r.x(), r.y(), r.z()};
+      const std::string why = check_tcp(t);
+      if (!why.empty()) return refuse_control("SET_TCP refused: " + why);
+      tcp_ = t;
+      send_tool();
+      return;
+    }
+    case pbd::msg::ROBOT_SET_PAYLOAD: {
+      const auto& g = c.payload_cog();
+      const std::array<double, 4> m{c.payload_mass(), g.x(), g.y(), g.z()};
+      const std::string why = check_payload(m, p.model);
+      if (!why.empty()) return refuse_control("SET_PAYLOAD refused: " + why);
+      payload_ = m;
+      send_tool();
+      return;
+    }
+    case pbd::msg::ROBOT_POWER_ON:
+      power("power on");
+      return;
+    case pbd::msg::ROBOT_POWER_OFF:
+      core_->set_started(false);
+      started_.store(false);
+      ctx().arm_motion(false);
+      stop_arm();
+      core_->set_script_freedrive(false);
+      power("power off");
+      return;
+    case pbd::msg::ROBOT_BRAKE_RELEASE:
+      power("brake release");
+      return;
   }
-  log().warn("unknown robot/control command " + std::to_string(static_cast<int>(c.command())));
+  refuse_control("unknown robot/control command " + std::to_string(static_cast<int>(c.command())));
+}
+
+void Ur10Bridge::refuse_control(const std::string& why) {
+  controls_refused_.fetch_add(1);
+  log().warn(why);
+}
+
+void Ur10Bridge::power(const char* command) {
+  std::string reply;
+  const bool ok = dashboard(command, reply);
+  (ok ? log().info(std::string(command) + ": " + reply) : log().warn(std::string(command) + " failed: " + reply));
+  if (!ok) controls_refused_.fetch_add(1);
+}
+
+bool Ur10Bridge::send_tool() {
+  // A secondary program: it runs beside whatever program runs (a `def` would abort it) and moves nothing.
+  std::string text = "sec pbd_tool():\n";
+  urscript::Status st;
+  if (tcp_) st = urscript::set_tcp(text, *tcp_);
+  if (st.ok() && payload_) st = urscript::set_payload(text, (*payload_)[0], {(*payload_)[1], (*payload_)[2], (*payload_)[3]});
+  if (!st.ok()) {
+    refuse_control("tool settings not sent: " + st.to_string());
+    return false;
+  }
+  text += "end\n";
+  if (!send_script(text)) return false;
+  tool_updates_.fetch_add(1);
+  log().info(std::string("tool settings sent:") + (tcp_ ? " set_tcp" : "") + (payload_ ? " set_payload" : ""));
+  return true;
 }
 
 Ur10BridgeStats Ur10Bridge::stats() const {
@@ -417,7 +605,10 @@ Ur10BridgeStats Ur10Bridge::stats() const {
   s.refused_stale = refused_stale_.load();
   s.refused_other = refused_other_.load();
   s.controls = controls_.load();
+  s.controls_refused = controls_refused_.load();
+  s.tool_updates = tool_updates_.load();
   s.connects = connects_.load();
+  s.program_uploads = program_uploads_.load();
   s.started = started_.load();
   s.connected = connected_.load();
   return s;

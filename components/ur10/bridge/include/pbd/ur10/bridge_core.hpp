@@ -38,6 +38,26 @@ struct BridgeLimits {
 /// The RTDE outputs the bridge asks for (all exist on CB3 and e-Series).
 const std::vector<std::string>& bridge_outputs();
 
+// ---- the RTDE register command path (command_path: rtde_registers) ----
+// A URScript program (register_program) runs on the controller and reads, every control cycle, the input
+// registers the bridge writes over RTDE (register_inputs, in this order):
+//   input_int_register_B       mode: 0 hold, 1 speedl, 2 speedj (RegisterMode)
+//   input_int_register_B+1     sequence: +1 per command; a changed value is a new command
+//   input_double_register_B..B+5   the twist [m/s, rad/s] or joint velocities [rad/s]
+//   input_double_register_B+6  acceleration [m/s^2 or rad/s^2]
+//   input_double_register_B+7  horizon t [s]
+// It applies a new command with speedl/speedj(v, a, steptime) each cycle for t seconds after it arrived (the
+// horizon watchdog), then decelerates at a to rest and holds; output_int_register_B echoes the applied sequence.
+enum class RegisterMode : int32_t { Hold = 0, SpeedL = 1, SpeedJ = 2 };
+constexpr int kRegisterInts = 2, kRegisterDoubles = 8;
+/// The input recipe names for base B (0 ≤ B ≤ 40).
+std::vector<std::string> register_inputs(int base);
+/// The program text (`def pbd_rtde_control(): ... end`), for base B.
+std::string register_program(int base);
+/// Fills the values of the register_inputs recipe (types as the recipe: 2 INT32, 8 DOUBLE). No allocation.
+void fill_register_inputs(std::vector<rtde::Value>& in, RegisterMode mode, int32_t seq, const std::array<double, 6>& v,
+                          double a, double t);
+
 enum class CommandStatus : uint8_t {
   Ok,            ///< accepted: the script line is in `out`
   NotStarted,    ///< no explicit start (robot/control START) yet, or stopped since
@@ -90,6 +110,12 @@ public:
   /// Checks `cmd` at `now_ns` [ns, same clock as the command stamps] and appends a `speedl` line to `out`.
   CommandResult twist_to_script(const pbd::msg::TwistCommand& cmd, int64_t now_ns, std::string& out);
   CommandResult joint_velocity_to_script(const pbd::msg::JointVelocityCommand& cmd, int64_t now_ns, std::string& out);
+  /// The same checks without the script text (the RTDE register path): the checked velocity and the
+  /// acceleration and horizon the script line would carry. Counted like the above.
+  CommandResult check_twist(const pbd::msg::TwistCommand& cmd, int64_t now_ns, std::array<double, 6>& xd, double& a,
+                            double& t);
+  CommandResult check_joint_velocity(const pbd::msg::JointVelocityCommand& cmd, int64_t now_ns,
+                                     std::array<double, 6>& qd, double& a, double& t);
   /// Counted results, indexed by CommandStatus (Ok included).
   const std::array<uint64_t, static_cast<size_t>(CommandStatus::Count)>& counters() const { return counters_; }
   uint64_t count(CommandStatus s) const { return counters_[static_cast<size_t>(s)]; }
@@ -106,7 +132,7 @@ private:
   int i_timestamp_ = -1, i_q_ = -1, i_qd_ = -1, i_tcp_pose_ = -1, i_tcp_speed_ = -1, i_target_q_ = -1,
       i_target_qd_ = -1, i_current_ = -1, i_temp_ = -1, i_force_ = -1, i_robot_mode_ = -1, i_safety_mode_ = -1,
       i_runtime_ = -1, i_robot_bits_ = -1, i_safety_bits_ = -1, i_scaling_ = -1, i_fraction_ = -1,
-      i_target_pose_ = -1;
+      i_target_pose_ = -1, i_tcp_offset_ = -1, i_payload_ = -1, i_payload_cog_ = -1;
   uint64_t seq_ = 0;
   bool started_ = false;
   bool script_freedrive_ = false;

@@ -14,10 +14,12 @@
 #include <pbd/ur10/rtde_connection.hpp>
 #include <pbd/ur10/socket.hpp>
 
+#include <array>
 #include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace pbd::ur10 {
 
@@ -44,6 +46,11 @@ struct Ur10BridgeParams {
   double reconnect_backoff_s = 0.2;    // pause between connection attempts within connect_timeout_s [s]
   double data_timeout_s = 1.0;         // no RTDE package for this long: connection lost [s]
   bool speed_slider = true;            // set up the RTDE speed slider input (SPEED_SLIDER)
+  std::string command_path = "script_lines";   // script_lines: a speedl/speedj line per command; rtde_registers:
+                                               // an uploaded program reads RTDE input registers each cycle
+  int64_t register_base = 24;          // rtde_registers: first input int/double register used (24..47: external clients)
+  std::vector<double> tcp_offset;      // [x, y, z, rx, ry, rz] set_tcp at every connection (empty: leave the controller's)
+  std::vector<double> payload;         // [mass, cog_x, cog_y, cog_z] set_payload at every connection (empty: leave it)
 };
 
 /// Counters a test or tool reads from any thread.
@@ -54,7 +61,10 @@ struct Ur10BridgeStats {
   uint64_t refused_not_started = 0, refused_non_finite = 0, refused_over_limit = 0, refused_stale = 0,
            refused_other = 0;
   uint64_t controls = 0;          ///< robot/control requests acted on
+  uint64_t controls_refused = 0;  ///< robot/control requests refused (bad values, not started, ...)
+  uint64_t tool_updates = 0;      ///< set_tcp / set_payload programs sent (connections and requests)
   uint64_t connects = 0;          ///< successful connections (configure)
+  uint64_t program_uploads = 0;   ///< rtde_registers: command programs uploaded
   bool started = false;           ///< velocity commands are accepted
   bool connected = false;         ///< RTDE and URScript sockets open
 };
@@ -82,6 +92,13 @@ private:
   void on_control(const pbd::msg::RobotControl& c);
   bool dashboard(const std::string& command, std::string& reply);
   void note(const CommandResult& r, const char* what);
+  void refuse_control(const std::string& why);
+  bool send_tool();   ///< a secondary program with set_tcp / set_payload for what is set (tcp_, payload_)
+  void power(const char* command);
+  /// rtde_registers: sends a velocity command through the registers (uploads the program first if needed).
+  bool send_registers(RegisterMode mode, const std::array<double, 6>& v, double a, double t);
+  bool upload_program();
+  bool script_replaces_program(const std::string& text);   ///< send_script for anything that aborts the program
   uint16_t port(int64_t p) const { return static_cast<uint16_t>(p + params().port_base); }
 
   pbd::Output<pbd::msg::RobotState> state_out_;
@@ -98,10 +115,19 @@ private:
   uint8_t drain_[4096];
   double last_data_s_ = 0;
   bool failed_ = false;
+  std::optional<std::array<double, 6>> tcp_;       // the TCP the bridge keeps (parameter, then ROBOT_SET_TCP)
+  std::optional<std::array<double, 4>> payload_;   // mass [kg] + cog [m] (parameter, then ROBOT_SET_PAYLOAD)
+  bool tool_from_params_ = false;
+  bool registers_ = false;           // command_path == rtde_registers
+  size_t register_recipe_ = 0;       // index of the register input recipe
+  int32_t register_seq_ = 0;         // sequence written to input_int_register_B+1
+  bool program_running_ = false;     // the register program is (believed) running
+  uint64_t program_state_seq_ = 0;   // states published when it was uploaded
   uint64_t refused_logged_ = 0;
 
   std::atomic<uint64_t> states_{0}, sent_{0}, refused_{0}, refused_not_started_{0}, refused_non_finite_{0},
-      refused_over_limit_{0}, refused_stale_{0}, refused_other_{0}, controls_{0}, connects_{0};
+      refused_over_limit_{0}, refused_stale_{0}, refused_other_{0}, controls_{0}, connects_{0},
+      controls_refused_{0}, tool_updates_{0}, program_uploads_{0};
   std::atomic<bool> started_{false}, connected_{false};
 };
 
