@@ -150,6 +150,7 @@ public:
   std::vector<Diagnostic> warnings;
 
   Composition run(const std::string& text);
+  std::string expand_variables(const std::string& text);
 
 private:
   std::string file_;
@@ -915,10 +916,70 @@ void Loader::check_topics(const Composition& c, const std::map<std::string, Sour
   }
 }
 
-Composition Loader::run(const std::string& text) {
+/// `${NAME}` and `${NAME:-default}` in the text (outside `#` comments) → the environment variable NAME (or
+/// the default when it is unset or empty). Lines stay where they are, so messages point into the file as
+/// written. `pbd launch` passes its environment to every process, which loads the file the same way.
+std::string Loader::expand_variables(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  int line = 1;
+  size_t line_start = 0;
+  bool comment = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (ch == '\n') {
+      ++line;
+      line_start = i + 1;
+      comment = false;
+      out += ch;
+      continue;
+    }
+    if (ch == '#' && (i == line_start || text[i - 1] == ' ' || text[i - 1] == '\t')) comment = true;
+    if (comment || ch != '$' || i + 1 >= text.size() || text[i + 1] != '{') {
+      out += ch;
+      continue;
+    }
+    const size_t close = text.find('}', i + 2);
+    const size_t eol = text.find('\n', i);
+    SourceRef r;
+    r.file = file_;
+    r.line = line;
+    r.column = static_cast<int>(i - line_start) + 1;
+    if (close == std::string::npos || (eol != std::string::npos && close > eol)) {
+      error(r, "`${` without a closing `}` on the same line");
+      out += ch;
+      continue;
+    }
+    const std::string body = text.substr(i + 2, close - i - 2);
+    const size_t dflt = body.find(":-");
+    const std::string name = body.substr(0, dflt);
+    bool valid = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0]));
+    for (char n : name) valid = valid && (std::isalnum(static_cast<unsigned char>(n)) || n == '_');
+    if (!valid) {
+      error(r, "`${" + body + "}`: a variable name is letters, digits and `_` (`${NAME}` or `${NAME:-default}`)");
+      i = close;
+      continue;
+    }
+    const char* v = std::getenv(name.c_str());
+    if (v && *v) {
+      const std::string value = v;
+      if (value.find('\n') != std::string::npos) error(r, "environment variable `" + name + "` contains a newline");
+      out += value;
+    } else if (dflt != std::string::npos) {
+      out += body.substr(dflt + 2);
+    } else {
+      error(r, "environment variable `" + name + "` is not set (write `${" + name + ":-default}` to give a default)");
+    }
+    i = close;
+  }
+  return out;
+}
+
+Composition Loader::run(const std::string& raw_text) {
   Composition c;
   c.file = file_;
-  c.text = text;
+  c.text = raw_text;
+  const std::string text = raw_text.find("${") == std::string::npos ? raw_text : expand_variables(raw_text);
   YAML::Node root;
   try {
     root = YAML::Load(text);
