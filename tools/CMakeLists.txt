@@ -17,6 +17,10 @@ endif()
 # The simulated UR10 (pbd/robot/: `pbd ursim`): only once the simulated controller library exists.
 if(TARGET pbd_ursim_core AND TARGET pbd_ursim_server)
   file(GLOB PBD_CLI_ROBOT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pbd/robot/*.cpp)
+  if(NOT PBD_WITH_FRAMEWORK OR NOT TARGET pbd::runtime)
+    # `pbd robot` talks DDS (robot/state, robot/control): only with the framework.
+    list(FILTER PBD_CLI_ROBOT_SOURCES EXCLUDE REGEX "cmd_robot\\.cpp$")
+  endif()
   target_sources(pbd PRIVATE ${PBD_CLI_ROBOT_SOURCES})
   target_link_libraries(pbd PRIVATE pbd::ursim_core pbd::ursim_server)
 endif()

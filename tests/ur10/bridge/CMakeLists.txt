@@ -8,3 +8,12 @@ pbd_add_gtest(ur10_bridge_tests
   LIBS pbd::components_builtin pbd::ursim_server pbd::ursim_core pbd::ur_kinematics Threads::Threads
   LABELS ur10)
 target_compile_definitions(ur10_bridge_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# `pbd robot` end to end (runs the built pbd binary): DDS domains 85..89.
+if(TARGET pbd)
+  pbd_add_gtest(ur10_robot_cli_tests
+    SOURCES test_robot_cli.cpp
+    LIBS pbd::components_builtin pbd::ursim_server pbd::ursim_core Threads::Threads
+    LABELS ur10)
+  target_compile_definitions(ur10_robot_cli_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>")
+  add_dependencies(ur10_robot_cli_tests pbd)
+endif()
