@@ -28,6 +28,7 @@ processes:
         params:
           robot_id: ${PBD_ROBOT_ID:-ur10}
           host: ${PBD_ROBOT_HOST:-127.0.0.1}
+          port_base: ${PBD_ROBOT_PORT_BASE:-0}      # a simulator on shifted ports (`pbd ursim --port-base N`)
           model: ${PBD_ROBOT_MODEL:-ur10}           # ur10 (CB3, 125 Hz) or ur10e (e-Series, up to 500 Hz)
           frequency: ${PBD_ROBOT_HZ:-125}
           command_path: ${PBD_COMMAND_PATH:-script_lines}   # or rtde_registers (docs/benchmarks.md)
