@@ -323,6 +323,15 @@ TEST(RegisterProgram, AppliesEachCommandForItsHorizonThenStopsByItself) {
 
     const double v = 0.05, a = 0.5, t = 0.05;
     int32_t seq = 78;
+    // A different command every cycle (about ±v along y): each applies in the very next step, none waits a cycle.
+    int late = 0;
+    for (int k = 0; k < 100; ++k) {
+      const double vk = v * std::sin(0.1 * k + 0.05);
+      write_registers(c.inputs(), base, RegisterMode::SpeedL, seq++, {0, vk, 0, 0, 0, 0}, a, t);
+      c.step(dt);
+      if (c.ground_truth().commanded[1] != vk) ++late;
+    }
+    EXPECT_EQ(late, 0);
     // Commands every cycle for 0.5 s: the tool moves at v along x.
     for (int k = 0; k < static_cast<int>(0.5 / dt); ++k) {
       write_registers(c.inputs(), base, RegisterMode::SpeedL, seq++, {v, 0, 0, 0, 0, 0}, a, t);
