@@ -264,10 +264,12 @@ TEST(BridgeCore, BadLimitsThrow) {
 namespace {
 
 /// Writes one command into the controller's input registers as the bridge's RTDE recipe would.
+constexpr int32_t kEpoch = 12345;
+
 void write_registers(pbd::ursim::Inputs& in, int base, RegisterMode mode, int32_t seq, const std::array<double, 6>& v,
-                     double a, double t) {
+                     double a, double t, int32_t epoch = kEpoch) {
   std::vector<rtde::Value> vals(kRegisterInts + kRegisterDoubles);
-  fill_register_inputs(vals, mode, seq, v, a, t);
+  fill_register_inputs(vals, mode, epoch, seq, v, a, t);
   for (int k = 0; k < kRegisterInts; ++k) in.input_int_register[static_cast<size_t>(base + k)] = vals[static_cast<size_t>(k)].as_int32();
   for (int k = 0; k < kRegisterDoubles; ++k) {
     in.input_double_register[static_cast<size_t>(base + k)] = vals[static_cast<size_t>(kRegisterInts + k)].as_double();
@@ -300,7 +302,15 @@ TEST(RegisterProgram, NamesAndBaseChecks) {
   for (const auto& name : n) EXPECT_NE(rtde::find_field(name, rtde::Direction::Input), nullptr) << name;
   EXPECT_THROW(register_inputs(41), std::invalid_argument);
   EXPECT_THROW(register_inputs(-1), std::invalid_argument);
-  EXPECT_NE(register_program(0).find("read_input_integer_register(1)"), std::string::npos);
+  EXPECT_NE(register_program(0, 1, 0).find("read_input_integer_register(1)"), std::string::npos);
+  EXPECT_THROW(register_program(24, 0, 0), std::invalid_argument);
+  EXPECT_THROW(register_program(24, kMaxRegisterEpoch + 1, 0), std::invalid_argument);
+  std::vector<rtde::Value> in(kRegisterInts + kRegisterDoubles);
+  fill_register_inputs(in, RegisterMode::SpeedJ, kMaxRegisterEpoch, 7, {1, 2, 3, 4, 5, 6}, 0.5, 0.1);
+  EXPECT_EQ(in[0].as_int32(), 4 * kMaxRegisterEpoch + 2);   // fits an INT32
+  EXPECT_EQ(in[1].as_int32(), 7);
+  EXPECT_EQ(in[7].as_double(), 6.0);
+  EXPECT_EQ(in[9].as_double(), 0.1);
 }
 
 // For both models: a command applies from the next cycle, holds for its horizon t, then the arm decelerates at
@@ -312,17 +322,21 @@ TEST(RegisterProgram, AppliesEachCommandForItsHorizonThenStopsByItself) {
     pbd::ursim::SimController c(model);
     const double dt = c.period();
     const int base = 24;
-    // A stale command in the registers from an earlier client: never applied.
-    write_registers(c.inputs(), base, RegisterMode::SpeedL, 77, {0.1, 0, 0, 0, 0, 0}, 1.0, 0.5);
-    c.submit_script(register_program(base), 30003);
+    // A command left in the registers by an earlier upload (another epoch): never applied.
+    write_registers(c.inputs(), base, RegisterMode::SpeedL, 77, {0.1, 0, 0, 0, 0, 0}, 1.0, 0.5, kEpoch - 1);
+    c.submit_script(register_program(base, kEpoch, 5), 30003);
     for (int k = 0; k < 20; ++k) c.step(dt);
     ASSERT_EQ(errors(c), "");
     EXPECT_TRUE(c.state().program_running);
     EXPECT_LT(max_abs(c.ground_truth().qd), 1e-12);
     EXPECT_EQ(c.state().output_int_register[base], 0);   // nothing applied
+    // The hold package of this upload is not a command either.
+    write_registers(c.inputs(), base, RegisterMode::Hold, 5, {}, 0, 0);
+    for (int k = 0; k < 5; ++k) c.step(dt);
+    EXPECT_EQ(c.state().output_int_register[base], 0);
 
     const double v = 0.05, a = 0.5, t = 0.05;
-    int32_t seq = 78;
+    int32_t seq = 6;
     // A different command every cycle (about ±v along y): each applies in the very next step, none waits a cycle.
     int late = 0;
     for (int k = 0; k < 100; ++k) {
@@ -375,4 +389,20 @@ TEST(RegisterProgram, AppliesEachCommandForItsHorizonThenStopsByItself) {
     EXPECT_LT(max_abs(c.ground_truth().qd), 1e-12);
     ASSERT_EQ(errors(c), "");
   }
+}
+
+// The bridge writes the hold package and the first command before the uploaded program has started: the
+// command applies as soon as it runs.
+TEST(RegisterProgram, ACommandWrittenBeforeTheProgramStartsApplies) {
+  pbd::ursim::SimController c(pbd::ursim::Model::UR10);
+  const int base = 24;
+  write_registers(c.inputs(), base, RegisterMode::Hold, 41, {}, 0, 0);
+  c.submit_script(register_program(base, kEpoch, 41), 30003);
+  write_registers(c.inputs(), base, RegisterMode::SpeedJ, 42, {0.05, 0, 0, 0, 0, 0}, 1.0, 0.1);
+  c.step(c.period());
+  c.step(c.period());
+  ASSERT_EQ(errors(c), "");
+  EXPECT_EQ(c.ground_truth().command, "speedj");
+  EXPECT_DOUBLE_EQ(c.ground_truth().commanded[0], 0.05);
+  EXPECT_EQ(c.state().output_int_register[base], 42);
 }

@@ -76,21 +76,27 @@ std::vector<std::string> register_inputs(int base) {
   return n;
 }
 
-std::string register_program(int base) {
+std::string register_program(int base, int32_t epoch, int32_t done_seq) {
   register_inputs(base);   // checks the base
-  const std::string B = std::to_string(base), B1 = std::to_string(base + 1);
+  if (epoch < 1 || epoch > kMaxRegisterEpoch) {
+    throw std::invalid_argument("ur10_bridge: register epoch " + std::to_string(epoch) + " outside [1, " +
+                                std::to_string(kMaxRegisterEpoch) + "]");
+  }
+  const std::string B = std::to_string(base), B1 = std::to_string(base + 1), E4 = std::to_string(4 * epoch);
   auto f = [&](int k) { return "read_input_float_register(" + std::to_string(base + k) + ")"; };
   std::string p;
   p += "def pbd_rtde_control():\n";
   p += "  # ur10_bridge command program: reads input registers " + B + ".. every cycle (see bridge_core.hpp)\n";
-  p += "  done = read_input_integer_register(" + B1 + ")\n";   // what is there now is not a command
+  p += "  done = " + std::to_string(done_seq) + "\n";   // the hold package written just before the upload
   p += "  mode = 0\n  v = [0, 0, 0, 0, 0, 0]\n  zero = [0, 0, 0, 0, 0, 0]\n  a = 1.0\n  t = 0.0\n  age = 0.0\n";
   p += "  moving = False\n  dt = get_steptime()\n";
   p += "  while True:\n";
   p += "    seq = read_input_integer_register(" + B1 + ")\n";
-  p += "    if seq != done:\n";
+  // mode word = 4 epoch + mode: values another upload (or an earlier client) left are never a command
+  p += "    kind = read_input_integer_register(" + B + ") - " + E4 + "\n";
+  p += "    if seq != done and kind >= 0 and kind <= 2:\n";
   p += "      done = seq\n";
-  p += "      mode = read_input_integer_register(" + B + ")\n";
+  p += "      mode = kind\n";
   p += "      v = [" + f(0) + ", " + f(1) + ", " + f(2) + ", " + f(3) + ", " + f(4) + ", " + f(5) + "]\n";
   p += "      a = " + f(6) + "\n";
   p += "      t = " + f(7) + "\n";
@@ -112,10 +118,10 @@ std::string register_program(int base) {
   return p;
 }
 
-void fill_register_inputs(std::vector<rtde::Value>& in, RegisterMode mode, int32_t seq, const std::array<double, 6>& v,
-                          double a, double t) {
+void fill_register_inputs(std::vector<rtde::Value>& in, RegisterMode mode, int32_t epoch, int32_t seq,
+                          const std::array<double, 6>& v, double a, double t) {
   if (in.size() < static_cast<size_t>(kRegisterInts + kRegisterDoubles)) return;
-  in[0].i[0] = static_cast<int32_t>(mode);
+  in[0].i[0] = 4 * epoch + static_cast<int32_t>(mode);
   in[1].i[0] = seq;
   for (size_t k = 0; k < 6; ++k) in[2 + k].d[0] = v[k];
   in[8].d[0] = a;

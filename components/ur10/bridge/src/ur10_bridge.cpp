@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <unistd.h>
+
 namespace pbd::ur10 {
 
 namespace {
@@ -271,14 +273,21 @@ void Ur10Bridge::publish(const std::vector<rtde::Value>& values) {
 }
 
 bool Ur10Bridge::upload_program() {
-  // Hold values first (mode 0, zero velocity, no horizon): whatever the registers held before is never applied.
+  // A new epoch and a hold package first (mode 0, zero velocity, no horizon), then the program that knows both:
+  // whatever the registers held before is never applied, a command written before the program runs is.
+  if (register_epoch_ == 0) {
+    const uint64_t seed = static_cast<uint64_t>(clock().now_ns()) ^ (static_cast<uint64_t>(::getpid()) * 2654435761u);
+    register_epoch_ = static_cast<int32_t>(seed % static_cast<uint64_t>(kMaxRegisterEpoch));
+  }
+  register_epoch_ = register_epoch_ % kMaxRegisterEpoch + 1;
   register_seq_ += 1;
-  fill_register_inputs(rtde_->session().input_values(register_recipe_), RegisterMode::Hold, register_seq_, {}, 0, 0);
+  fill_register_inputs(rtde_->session().input_values(register_recipe_), RegisterMode::Hold, register_epoch_, register_seq_,
+                       {}, 0, 0);
   if (!rtde_->session().send_inputs(register_recipe_) || !rtde_->flush(0.05)) {
     lost("RTDE connection to " + endpoint(params().host, port(params().rtde_port)) + " lost (register write failed)");
     return false;
   }
-  if (!send_script(register_program(static_cast<int>(params().register_base)))) return false;
+  if (!send_script(register_program(static_cast<int>(params().register_base), register_epoch_, register_seq_))) return false;
   program_running_ = true;
   program_state_seq_ = core_->states();
   program_uploads_.fetch_add(1);
@@ -289,7 +298,7 @@ bool Ur10Bridge::send_registers(RegisterMode mode, const std::array<double, 6>& 
   if (!rtde_) return false;
   if (!program_running_ && !upload_program()) return false;
   register_seq_ += 1;
-  fill_register_inputs(rtde_->session().input_values(register_recipe_), mode, register_seq_, v, a, t);
+  fill_register_inputs(rtde_->session().input_values(register_recipe_), mode, register_epoch_, register_seq_, v, a, t);
   if (!rtde_->session().send_inputs(register_recipe_) || !rtde_->flush(0.05)) {
     lost("RTDE connection to " + endpoint(params().host, port(params().rtde_port)) + " lost (register write failed)");
     return false;

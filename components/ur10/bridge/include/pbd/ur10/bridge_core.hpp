@@ -41,22 +41,28 @@ const std::vector<std::string>& bridge_outputs();
 // ---- the RTDE register command path (command_path: rtde_registers) ----
 // A URScript program (register_program) runs on the controller and reads, every control cycle, the input
 // registers the bridge writes over RTDE (register_inputs, in this order):
-//   input_int_register_B       mode: 0 hold, 1 speedl, 2 speedj (RegisterMode)
-//   input_int_register_B+1     sequence: +1 per command; a changed value is a new command
+//   input_int_register_B       4 × epoch + mode (mode 0 hold, 1 speedl, 2 speedj: RegisterMode); the epoch is
+//                              a literal of the uploaded program, so values left by an earlier upload or
+//                              another client are never taken for a command
+//   input_int_register_B+1     sequence: +1 per command; a changed value (of this epoch) is a new command
 //   input_double_register_B..B+5   the twist [m/s, rad/s] or joint velocities [rad/s]
 //   input_double_register_B+6  acceleration [m/s^2 or rad/s^2]
 //   input_double_register_B+7  horizon t [s]
 // It applies a new command with speedl/speedj(v, a, steptime) each cycle for t seconds after it arrived (the
 // horizon watchdog), then decelerates at a to rest and holds; output_int_register_B echoes the applied sequence.
+// Upload: write a hold package (epoch, sequence H), then the program with done_seq = H; a command written
+// before the program runs is still applied when it starts.
 enum class RegisterMode : int32_t { Hold = 0, SpeedL = 1, SpeedJ = 2 };
 constexpr int kRegisterInts = 2, kRegisterDoubles = 8;
+constexpr int32_t kMaxRegisterEpoch = (1 << 28) - 1;
 /// The input recipe names for base B (0 ≤ B ≤ 40).
 std::vector<std::string> register_inputs(int base);
-/// The program text (`def pbd_rtde_control(): ... end`), for base B.
-std::string register_program(int base);
+/// The program text (`def pbd_rtde_control(): ... end`) for base B, epoch in [1, kMaxRegisterEpoch] and the
+/// sequence of the hold package written before it.
+std::string register_program(int base, int32_t epoch, int32_t done_seq);
 /// Fills the values of the register_inputs recipe (types as the recipe: 2 INT32, 8 DOUBLE). No allocation.
-void fill_register_inputs(std::vector<rtde::Value>& in, RegisterMode mode, int32_t seq, const std::array<double, 6>& v,
-                          double a, double t);
+void fill_register_inputs(std::vector<rtde::Value>& in, RegisterMode mode, int32_t epoch, int32_t seq,
+                          const std::array<double, 6>& v, double a, double t);
 
 enum class CommandStatus : uint8_t {
   Ok,            ///< accepted: the script line is in `out`

@@ -121,6 +121,7 @@ private:
   bool registers_ = false;           // command_path == rtde_registers
   size_t register_recipe_ = 0;       // index of the register input recipe
   int32_t register_seq_ = 0;         // sequence written to input_int_register_B+1
+  int32_t register_epoch_ = 0;       // epoch of the uploaded program (0: none yet)
   bool program_running_ = false;     // the register program is (believed) running
   uint64_t program_state_seq_ = 0;   // states published when it was uploaded
   uint64_t refused_logged_ = 0;
