@@ -31,7 +31,7 @@ processes:
           port_base: ${PBD_ROBOT_PORT_BASE:-0}      # a simulator on shifted ports (`pbd ursim --port-base N`)
           model: ${PBD_ROBOT_MODEL:-ur10}           # ur10 (CB3, 125 Hz) or ur10e (e-Series, up to 500 Hz)
           frequency: ${PBD_ROBOT_HZ:-125}
-          command_path: ${PBD_COMMAND_PATH:-script_lines}   # or rtde_registers (docs/benchmarks.md)
+          command_path: ${PBD_COMMAND_PATH:-rtde_registers}   # or script_lines (docs/benchmarks.md)
           connect_timeout_s: 5
           max_linear_speed: 0.25
           max_angular_speed: 1.0

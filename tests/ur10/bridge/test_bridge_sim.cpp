@@ -232,9 +232,9 @@ TEST(Ur10BridgeSim, StreamsStateAtTheControllerRateAndRefusesBeforeStart) {
   EXPECT_EQ(rig.bridge_state(), pbd::LifecycleState::Active);
 }
 
-TEST(Ur10BridgeSim, TwistMovesTheArmAndItStopsWithoutCommands) {
+TEST(Ur10BridgeSim, ScriptLinesTwistMovesTheArmAndItStopsWithoutCommands) {
   SimThread sim(-1);
-  Rig rig(91, sim.ports());
+  Rig rig(91, sim.ports(), {{"command_path", std::string("script_lines")}});
   ASSERT_TRUE(rig.bridge && rig.probe);
   ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
   ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));

@@ -44,21 +44,21 @@ TEST(Ur10RealComposition, DefaultsDriveASimulatorOnThisMachine) {
   EXPECT_EQ(std::get<std::string>(b.params.at("host")), "127.0.0.1");
   EXPECT_EQ(std::get<std::string>(b.params.at("model")), "ur10");
   EXPECT_EQ(std::get<std::string>(b.params.at("robot_id")), "ur10");
-  EXPECT_EQ(std::get<std::string>(b.params.at("command_path")), "script_lines");
+  EXPECT_EQ(std::get<std::string>(b.params.at("command_path")), "rtde_registers");
   EXPECT_DOUBLE_EQ(std::get<double>(b.params.at("frequency")), 125.0);
   EXPECT_EQ(c.process("robot")->on_component_error, pbd::ErrorPolicy::Recover);
 }
 
 TEST(Ur10RealComposition, TheRobotAddressAndModelComeFromTheEnvironment) {
   Env env{{"PBD_ROBOT_HOST", "192.168.56.101"}, {"PBD_ROBOT_MODEL", "ur10e"}, {"PBD_ROBOT_HZ", "500"},
-          {"PBD_COMMAND_PATH", "rtde_registers"}, {"PBD_DOMAIN", "31"}, {"PBD_ROBOT_ID", "left"}};
+          {"PBD_COMMAND_PATH", "script_lines"}, {"PBD_DOMAIN", "31"}, {"PBD_ROBOT_ID", "left"}};
   const pbd::Composition c = pbd::load_composition(kFile);
   EXPECT_EQ(c.dds.domain, 31);
   const pbd::ComponentInstance& b = bridge_of(c);
   EXPECT_EQ(std::get<std::string>(b.params.at("host")), "192.168.56.101");
   EXPECT_EQ(std::get<std::string>(b.params.at("model")), "ur10e");
   EXPECT_EQ(std::get<std::string>(b.params.at("robot_id")), "left");
-  EXPECT_EQ(std::get<std::string>(b.params.at("command_path")), "rtde_registers");
+  EXPECT_EQ(std::get<std::string>(b.params.at("command_path")), "script_lines");
   EXPECT_DOUBLE_EQ(std::get<double>(b.params.at("frequency")), 500.0);
 }
 

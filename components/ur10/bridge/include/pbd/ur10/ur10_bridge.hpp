@@ -46,8 +46,8 @@ struct Ur10BridgeParams {
   double reconnect_backoff_s = 0.2;    // pause between connection attempts within connect_timeout_s [s]
   double data_timeout_s = 1.0;         // no RTDE package for this long: connection lost [s]
   bool speed_slider = true;            // set up the RTDE speed slider input (SPEED_SLIDER)
-  std::string command_path = "script_lines";   // script_lines: a speedl/speedj line per command; rtde_registers:
-                                               // an uploaded program reads RTDE input registers each cycle
+  std::string command_path = "rtde_registers";  // rtde_registers: an uploaded program reads RTDE input registers each
+                                               // cycle (the default, by measurement); script_lines: a speedl/speedj line per command
   int64_t register_base = 24;          // rtde_registers: first input int/double register used (24..47: external clients)
   std::vector<double> tcp_offset;      // [x, y, z, rx, ry, rz] set_tcp at every connection (empty: leave the controller's)
   std::vector<double> payload;         // [mass, cog_x, cog_y, cog_z] set_payload at every connection (empty: leave it)
