@@ -649,10 +649,13 @@ TEST(Ur10BridgeSim, RegisterPathAProtectiveStopEndsTheProgramAndUnlockAndCommand
   ASSERT_TRUE(eventually([&] { return sim.truth().time > t_stop + 0.1; }));
   ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_UNLOCK_PROTECTIVE_STOP), pbd::WriteResult::Ok);
   ASSERT_TRUE(eventually([&] { return !rig.probe->last().protective_stop(); }));
+  const GroundTruth g0 = sim.truth();
   stream_twist(*rig.probe, 0.03, 0.5);
+  const GroundTruth g1 = sim.truth();
   EXPECT_EQ(rig.bridge->stats().program_uploads, 2u);
-  EXPECT_EQ(sim.truth().command, "speedl");
-  EXPECT_NEAR(sim.truth().commanded[0], 0.03, 1e-12);
+  // The arm moved along +x under the new program (a displacement: it does not depend on when we look).
+  EXPECT_GT(g1.tcp_pose[0] - g0.tcp_pose[0], 0.3 * 0.03 * 0.5);
+  EXPECT_NEAR(g1.tcp_pose[1], g0.tcp_pose[1], 2e-3);
 }
 
 }  // namespace
