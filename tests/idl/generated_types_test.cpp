@@ -218,9 +218,15 @@ TEST(FilledSamples, RobotState) {
   s.target_speed_fraction(0.5);
   s.freedrive(true);
   s.controller_major(5);
+  s.tcp_offset().position().z(0.15);   // v2
+  s.payload_mass(2.5);
+  s.payload_cog().y(0.01);
   TypeLibrary lib;
   Value v = decode_sample(lib, s);
-  EXPECT_EQ(v["schema_version"].as_uint(), 1u);
+  EXPECT_EQ(v["schema_version"].as_uint(), 2u);
+  EXPECT_EQ(v["tcp_offset"]["position"]["z"].as_double(), 0.15);
+  EXPECT_EQ(v["payload_mass"].as_double(), 2.5);
+  EXPECT_EQ(v["payload_cog"]["y"].as_double(), 0.01);
   EXPECT_EQ(v["robot_id"].as_string(), "ur10-left");
   EXPECT_EQ(v["seq"].as_uint(), 123456789012ULL);
   EXPECT_EQ(v["controller_time_s"].as_double(), 41.5);
