@@ -2,8 +2,12 @@
 //
 //   configure  connects RTDE (state stream at `frequency`) and the URScript port; robot/state flows from now on
 //   activate   sends stopl: the arm holds still; velocity commands are refused until robot/control START
-//   START      arms motion: robot/cmd_twist → speedl, robot/cmd_joint_velocity → speedj (checked, short horizon)
+//   START      arms motion: robot/cmd_twist → speedl, robot/cmd_joint_velocity → speedj (checked, short horizon),
+//              through RTDE input registers read by an uploaded program (command_path rtde_registers, the
+//              default) or as one URScript line per command (script_lines)
 //   STOP       stopl, disarmed; deactivate does the same
+//   tool       tcp_offset / payload parameters and robot/control SET_TCP / SET_PAYLOAD: a secondary program
+//              at every connection and on request; power on/off and brake release through the dashboard
 //   connection loss → the component fails with the reason; the runtime's recovery reconnects (cleanup →
 //   configure → activate) and it is idle again until the next START.
 #pragma once
