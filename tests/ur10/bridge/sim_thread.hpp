@@ -55,6 +55,12 @@ public:
     std::lock_guard<std::mutex> l(mu_);
     return last_command_;
   }
+  /// The ground truth of the last step that executed a non-zero speedl/speedj command (what a stream of
+  /// commands did, whenever the test looks: a stalled test thread lets the horizon stop the arm meanwhile).
+  GroundTruth last_commanding_truth() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return commanding_truth_;
+  }
   /// Simulated time of the step after which input_int_register_25 (the register path's sequence) last changed.
   double last_register_time() const {
     std::lock_guard<std::mutex> l(mu_);
@@ -85,6 +91,14 @@ private:
           if (std::abs(v) > 1e-9) last_moving_ = truth_.time;
         }
         if (truth_.commands_received != commands) last_command_ = truth_.time;
+        if (truth_.command == "speedl" || truth_.command == "speedj") {
+          for (double x : truth_.commanded) {
+            if (x != 0) {
+              commanding_truth_ = truth_;
+              break;
+            }
+          }
+        }
         // the register path's sequence register (register_base 24 → input_int_register_25)
         const int32_t reg = ctl_.inputs().input_int_register[25];
         if (reg != last_register_) {
@@ -105,7 +119,7 @@ private:
   pbd::ursim::SimController ctl_;
   std::unique_ptr<pbd::ursim::Server> server_;
   mutable std::mutex mu_;
-  GroundTruth truth_;
+  GroundTruth truth_, commanding_truth_;
   pbd::ursim::State state_;
   bool freedrive_ = false;
   double last_moving_ = 0, last_command_ = 0, last_register_change_ = 0;

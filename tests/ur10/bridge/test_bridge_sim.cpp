@@ -250,7 +250,7 @@ TEST(Ur10BridgeSim, ScriptLinesTwistMovesTheArmAndItStopsWithoutCommands) {
   const GroundTruth g0 = sim.truth();
   const double v = 0.05;   // [m/s] along base x
   stream_twist(*rig.probe, v, 1.0);
-  const GroundTruth g1 = sim.truth();
+  const GroundTruth g1 = sim.last_commanding_truth();
   EXPECT_EQ(g1.command, "speedl");
   EXPECT_NEAR(g1.commanded[0], v, 1e-12);
   // The arm moved along +x as commanded (the ramp takes v/a = 0.1 s), not along y or z, and the tool pose is
@@ -325,7 +325,7 @@ TEST(Ur10BridgeSim, SpeedSliderJointVelocityAndMoveJoints) {
     next += 8ms;
     std::this_thread::sleep_until(next);
   }
-  const GroundTruth g1 = sim.truth();
+  const GroundTruth g1 = sim.last_commanding_truth();
   EXPECT_EQ(g1.command, "speedj");
   EXPECT_GT(g1.q[0], g0.q[0] + 0.005);
   EXPECT_NEAR(g1.q[1], g0.q[1], 1e-9);
@@ -565,7 +565,7 @@ TEST(Ur10BridgeSim, RegisterPathTwistMovesTheArmAndItStopsWithoutCommands) {
   const GroundTruth g0 = sim.truth();
   const double v = 0.05;
   stream_twist(*rig.probe, v, 1.0);
-  const GroundTruth g1 = sim.truth();
+  const GroundTruth g1 = sim.last_commanding_truth();
   EXPECT_EQ(g1.command, "speedl");
   EXPECT_NEAR(g1.commanded[0], v, 1e-12);
   const double dx = g1.tcp_pose[0] - g0.tcp_pose[0];

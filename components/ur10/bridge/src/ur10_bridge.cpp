@@ -263,12 +263,18 @@ void Ur10Bridge::publish(const std::vector<rtde::Value>& values) {
   if (state_out_.write(state_) == pbd::WriteResult::Ok) {
     states_.fetch_add(1);
   }
-  // rtde_registers: a program that stopped (protective stop, another client's program, the pendant) is
-  // uploaded again with the next command. A few packages of grace: it starts at the controller's next cycle.
-  if (program_running_ && core_->states() > program_state_seq_ + 10 &&
-      (state_.runtime_state() != pbd::msg::RUNTIME_STATE_PLAYING || state_.protective_stop())) {
-    program_running_ = false;
-    log().info("the register command program is no longer running; it is uploaded again with the next command");
+  // rtde_registers: a program that stopped (protective stop, the pendant, a stop from another client) is
+  // uploaded again with the next command. Judged only after it was seen running (packages the bridge reads
+  // late may predate its start), or when it was not seen running 1 s of controller time after the upload.
+  if (program_running_) {
+    const bool playing = state_.runtime_state() == pbd::msg::RUNTIME_STATE_PLAYING && !state_.protective_stop();
+    if (playing) {
+      program_seen_playing_ = true;
+    } else if (program_seen_playing_ || state_.controller_time_s() > program_upload_time_s_ + 1.0) {
+      program_running_ = false;
+      log().info(std::string("the register command program ") + (program_seen_playing_ ? "stopped" : "did not start") +
+                 "; it is uploaded again with the next command");
+    }
   }
 }
 
@@ -289,7 +295,8 @@ bool Ur10Bridge::upload_program() {
   }
   if (!send_script(register_program(static_cast<int>(params().register_base), register_epoch_, register_seq_))) return false;
   program_running_ = true;
-  program_state_seq_ = core_->states();
+  program_seen_playing_ = false;
+  program_upload_time_s_ = state_.controller_time_s();
   program_uploads_.fetch_add(1);
   return true;
 }

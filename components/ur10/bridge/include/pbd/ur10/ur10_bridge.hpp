@@ -127,7 +127,8 @@ private:
   int32_t register_seq_ = 0;         // sequence written to input_int_register_B+1
   int32_t register_epoch_ = 0;       // epoch of the uploaded program (0: none yet)
   bool program_running_ = false;     // the register program is (believed) running
-  uint64_t program_state_seq_ = 0;   // states published when it was uploaded
+  bool program_seen_playing_ = false;   // a state showed it running since the upload
+  double program_upload_time_s_ = 0;    // controller time of the newest state at the upload [s]
   uint64_t refused_logged_ = 0;
 
   std::atomic<uint64_t> states_{0}, sent_{0}, refused_{0}, refused_not_started_{0}, refused_non_finite_{0},
