@@ -465,7 +465,8 @@ TEST(Ur10BridgeSim, ToolOffsetAndPayloadFromParametersAndRobotControl) {
   EXPECT_EQ(tcp_of(s), (std::array<double, 6>{0, 0, 0.15, 0, 0, 0}));
   EXPECT_DOUBLE_EQ(s.payload_cog().y(), 0.01);
   EXPECT_DOUBLE_EQ(s.payload_cog().z(), 0.06);
-  EXPECT_DOUBLE_EQ(sim.state().payload, 2.5);
+  // (the test's copy of the controller state is taken just after the step that sent the package)
+  EXPECT_TRUE(eventually([&] { return sim.state().payload == 2.5; }));
   EXPECT_EQ(rig.bridge->stats().tool_updates, 1u);
   const pbd::ur::Arm& arm = pbd::ur::arm(pbd::ur::Model::UR10);
   const pbd::ur::Vec6 q{s.q()[0], s.q()[1], s.q()[2], s.q()[3], s.q()[4], s.q()[5]};
