@@ -1,5 +1,5 @@
 # Tests of pbd::ur10_bridge: the DDS-free core, and the component against the simulated controller over TCP
-# (pbd::ursim_server over pbd::ursim_core on 127.0.0.1). DDS domains 80..99.
+# (pbd::ursim_server over pbd::ursim_core on 127.0.0.1). DDS domains 90..99 and 60..64.
 if(NOT TARGET pbd_ur10_bridge)
   return()
 endif()
@@ -8,7 +8,7 @@ pbd_add_gtest(ur10_bridge_tests
   LIBS pbd::components_builtin pbd::ursim_server pbd::ursim_core pbd::ur_kinematics Threads::Threads
   LABELS ur10)
 target_compile_definitions(ur10_bridge_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# `pbd robot` end to end (runs the built pbd binary): DDS domains 85..89.
+# `pbd robot` end to end (runs the built pbd binary): DDS domains 65..66.
 if(TARGET pbd)
   pbd_add_gtest(ur10_robot_cli_tests
     SOURCES test_robot_cli.cpp

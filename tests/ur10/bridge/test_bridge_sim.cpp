@@ -1,6 +1,6 @@
 // ur10_bridge against the simulated controller over real TCP: pbd::ursim::Server over a SimController (UR10,
 // CB3, 125 Hz) on 127.0.0.1, stepped in real time by a thread of the test; a ProcessHost with the bridge and a
-// probe component that reads robot/state and writes commands. DDS domains 80..99.
+// probe component that reads robot/state and writes commands. DDS domains 90..99 and 60..64.
 #include <pbd/component.hpp>
 #include <pbd/runtime.hpp>
 #include <pbd/ur/kinematics.hpp>
@@ -511,7 +511,7 @@ TEST(Ur10BridgeSim, ToolOffsetAndPayloadFromParametersAndRobotControl) {
 
 TEST(Ur10BridgeSim, ConfigureRefusesABadToolParameter) {
   SimThread sim(-1);
-  pbd::Composition c = composition(80, sim.ports(), {{"payload", std::vector<double>{2.5, 0, 0}}});
+  pbd::Composition c = composition(60, sim.ports(), {{"payload", std::vector<double>{2.5, 0, 0}}});
   c.processes[0].on_component_error = pbd::ErrorPolicy::Stay;
   pbd::ProcessHost host(c, "robot", options());
   const pbd::StartReport r = host.start();
@@ -525,7 +525,7 @@ TEST(Ur10BridgeSim, PowerOffPowerOnAndBrakeReleaseThroughTheDashboard) {
   o.power_on_delay = 0.05;
   o.brake_release_delay = 0.05;
   SimThread sim(-1, o);
-  Rig rig(81, sim.ports());
+  Rig rig(61, sim.ports());
   ASSERT_TRUE(rig.bridge && rig.probe);
   ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
   ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));
@@ -548,7 +548,7 @@ const std::map<std::string, pbd::ParamValue> kRegisters{{"command_path", std::st
 
 TEST(Ur10BridgeSim, RegisterPathTwistMovesTheArmAndItStopsWithoutCommands) {
   SimThread sim(-1);
-  Rig rig(82, sim.ports(), kRegisters);
+  Rig rig(62, sim.ports(), kRegisters);
   ASSERT_TRUE(rig.bridge && rig.probe);
   // Not started: refused, nothing uploaded.
   rig.probe->twist(0.05);
@@ -590,7 +590,7 @@ TEST(Ur10BridgeSim, RegisterPathTwistMovesTheArmAndItStopsWithoutCommands) {
 
 TEST(Ur10BridgeSim, RegisterPathJointVelocityAndAMoveThatAbortsTheProgram) {
   SimThread sim(-1);
-  Rig rig(83, sim.ports(), kRegisters);
+  Rig rig(63, sim.ports(), kRegisters);
   ASSERT_TRUE(rig.bridge && rig.probe);
   ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
   ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started; }));
@@ -637,7 +637,7 @@ TEST(Ur10BridgeSim, RegisterPathAProtectiveStopEndsTheProgramAndUnlockAndCommand
   pbd::ursim::SimOptions o;
   o.protective_stop_unlock_delay = 0.05;
   SimThread sim(-1, o);
-  Rig rig(84, sim.ports(), kRegisters);
+  Rig rig(64, sim.ports(), kRegisters);
   ASSERT_TRUE(rig.bridge && rig.probe);
   ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_START), pbd::WriteResult::Ok);
   ASSERT_TRUE(eventually([&] { return rig.bridge->stats().started && sim.state().program_running; }));

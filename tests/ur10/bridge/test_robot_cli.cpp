@@ -1,6 +1,6 @@
 // `pbd robot` against the ur10_bridge and the simulated controller over TCP: the CLI (the built `pbd`
 // binary, run as a child process) reads robot/state once and writes robot/control; the effects are read
-// from the bridge's counters and the simulator's ground truth. DDS domains 85..89.
+// from the bridge's counters and the simulator's ground truth. DDS domains 65..66.
 #include "sim_thread.hpp"
 
 #include <pbd/runtime.hpp>
@@ -82,15 +82,15 @@ TEST(RobotCli, HelpAndUsageErrorsNeedNoRobot) {
   EXPECT_NE(h.out.find("pbd robot freedrive on|off"), std::string::npos) << h.out;
   EXPECT_NE(h.out.find("--robot-id"), std::string::npos) << h.out;
   EXPECT_EQ(pbd_cli("help robot").code, 0);
-  CliRun bad = pbd_cli("robot speed 1.5 --domain 85");
+  CliRun bad = pbd_cli("robot speed 1.5 --domain 65");
   EXPECT_EQ(bad.code, 2) << bad.out;
   EXPECT_NE(bad.out.find("speed: F in [0, 1]"), std::string::npos) << bad.out;
-  EXPECT_EQ(pbd_cli("robot move-joints 1 2 3 --domain 85").code, 2);
-  EXPECT_EQ(pbd_cli("robot freedrive maybe --domain 85").code, 2);
-  EXPECT_EQ(pbd_cli("robot dance --domain 85").code, 2);
+  EXPECT_EQ(pbd_cli("robot move-joints 1 2 3 --domain 65").code, 2);
+  EXPECT_EQ(pbd_cli("robot freedrive maybe --domain 65").code, 2);
+  EXPECT_EQ(pbd_cli("robot dance --domain 65").code, 2);
   EXPECT_EQ(pbd_cli("robot").code, 2);
   // No bridge on the domain: a clear failure after --wait.
-  CliRun none = pbd_cli("robot status --domain 85 --wait 0.3");
+  CliRun none = pbd_cli("robot status --domain 65 --wait 0.3");
   EXPECT_EQ(none.code, 1) << none.out;
   EXPECT_NE(none.out.find("no robot/state sample of robot `ur10`"), std::string::npos) << none.out;
 }
@@ -101,11 +101,11 @@ TEST(RobotCli, StatusAndEveryCommandThroughTheBridge) {
   so.brake_release_delay = 0.05;
   so.protective_stop_unlock_delay = 0.05;
   SimThread sim(-1, so);
-  pbd::ProcessHost host(composition(86, sim.ports()), "robot", options());
+  pbd::ProcessHost host(composition(66, sim.ports()), "robot", options());
   ASSERT_TRUE(host.start().ok);
   auto* bridge = dynamic_cast<pbd::ur10::Ur10Bridge*>(host.component("bridge"));
   ASSERT_NE(bridge, nullptr);
-  const std::string d = " --domain 86";
+  const std::string d = " --domain 66";
 
   CliRun st = pbd_cli("robot status" + d);
   ASSERT_EQ(st.code, 0) << st.out;
