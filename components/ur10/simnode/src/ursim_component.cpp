@@ -184,6 +184,8 @@ void UrSim::run() {
           if (stop_.load()) break;
           streaming = false;   // it stopped streaming: run on by the wall clock until it commands again
           command_timeouts_.fetch_add(1, std::memory_order_relaxed);
+          log().debug("no command within " + std::to_string(p.command_timeout_s) + " s after the state of t = " +
+                      std::to_string(ctl_->state().timestamp) + " s: running free until the next command");
         }
       }
       seen = server_->command_sequence();
