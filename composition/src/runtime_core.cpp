@@ -1024,6 +1024,9 @@ bool ComponentCore::configure() {
   if (!transition(LifecycleState::Unconfigured, LifecycleState::Inactive)) {
     return false;
   }
+  if (!enable_readers(/*when_inactive_only=*/true)) {
+    return false;
+  }
   schedule_drains();
   return true;
 }
@@ -1049,7 +1052,23 @@ bool ComponentCore::activate() {
   if (errors.load() != errors_before || state() == LifecycleState::Error) {
     return false;
   }
+  if (!enable_readers(/*when_inactive_only=*/false)) {
+    return false;
+  }
   schedule_drains();
+  return true;
+}
+
+bool ComponentCore::enable_readers(bool when_inactive_only) {
+  // Only now are the inputs announced: a reader that writers have matched takes every sample it gets,
+  // and before this point the component would refuse them (a reliable writer that saw the match,
+  // `wait_for_readers` for instance, would have lost its first samples for good).
+  for (auto& r : readers_) {
+    if ((!when_inactive_only || r->when_inactive()) && !r->enable()) {
+      fail("Fast DDS refused to enable the reader of `" + r->topic() + "`");
+      return false;
+    }
+  }
   return true;
 }
 
@@ -1157,6 +1176,18 @@ ReaderPort::~ReaderPort() {
       type_->deleteData(s.data);
     }
   }
+}
+
+bool ReaderPort::enable() {
+  auto* r = reader_.load();
+  if (!r || enabled_.exchange(true)) {
+    return true;
+  }
+  if (r->enable() != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    enabled_.store(false);   // tried again at the next activation (a recovery)
+    return false;
+  }
+  return true;
 }
 
 int ReaderPort::matched() const {

@@ -193,6 +193,9 @@ public:
   bool cleanup();                     ///< Inactive or Error → Unconfigured (on_cleanup)
   void shutdown();
   void schedule_drains();             ///< lets readers deliver what they kept (latched inputs)
+  /// Enables (announces) the DDS readers of the inputs that accept from now on; false (and fail()) if
+  /// Fast DDS refused one.
+  bool enable_readers(bool when_inactive_only);
 
   /// Calls fn(), turning an escaping exception into fail(). Never throws.
   template <class F>
@@ -287,7 +290,18 @@ public:
   void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader* reader,
                                     const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override;
 
-  void set_reader(eprosima::fastdds::dds::DataReader* r) { reader_.store(r); }
+  /// A new DDS reader, created disabled (the host's subscriber does not auto-enable): enable() announces it.
+  void set_reader(eprosima::fastdds::dds::DataReader* r) {
+    enabled_.store(false);
+    reader_.store(r);
+  }
+  /// Enables the DDS reader (once per reader): only now is it announced, matched by writers and fed.
+  /// Called when the component starts accepting on this input (ComponentCore::configure for a
+  /// `.when_inactive()` port, ComponentCore::activate for every port), so that a writer that has matched
+  /// it (e.g. one that waits for its readers) never sends to an input that would take and refuse.
+  /// False if Fast DDS refused.
+  bool enable();
+  bool when_inactive() const { return when_inactive_; }
   eprosima::fastdds::dds::DataReader* reader() const { return reader_.load(); }
   const PortInfo& info() const { return info_port_; }
   void schedule_drain();
@@ -331,6 +345,7 @@ private:
   std::atomic<eprosima::fastdds::dds::DataReader*> reader_{nullptr};
   std::atomic<uint64_t> refused_{0};
   std::atomic<uint64_t> dropped_{0};
+  std::atomic<bool> enabled_{false};     // reader_ enabled (announced)
   std::atomic<bool> drain_pending_{false};
   std::atomic<bool> closing_{false};
   std::atomic<int> inflight_{0};

@@ -637,7 +637,12 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
     d.participant = create_participant(d.composition, d.machine, "pbd/" + d.composition.name + "/" + d.proc->name,
                                        false, d.composition.dds.discovery == DiscoveryMode::Unicast ? index : -1);
     d.publisher = d.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr, dds::StatusMask::none());
-    d.subscriber = d.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT, nullptr, dds::StatusMask::none());
+    {  // the inputs' readers are created disabled: each is announced when its component first accepts
+       // (ComponentCore::enable_readers), never while it would take and refuse what writers send it
+      dds::SubscriberQos sq = dds::SUBSCRIBER_QOS_DEFAULT;
+      sq.entity_factory().autoenable_created_entities = false;
+      d.subscriber = d.participant->create_subscriber(sq, nullptr, dds::StatusMask::none());
+    }
     if (!d.publisher || !d.subscriber) {
       throw ConfigError("Fast DDS refused to create the publisher/subscriber of process `" + d.proc->name + "`");
     }

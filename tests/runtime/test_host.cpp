@@ -95,22 +95,34 @@ TEST(Lifecycle, WritesAndInputsAreRefusedUnlessActive) {
   EXPECT_EQ(talker->latch(2), WriteResult::NotActive);       // inactive, not declared when_inactive
   EXPECT_EQ(talker->say(2), WriteResult::Ok);                // declared when_inactive
   EXPECT_EQ(talker->say(3), WriteResult::Ok);
-  ASSERT_TRUE(wait_until([&] { return probe->refused_in() == 2; }));
-  EXPECT_TRUE(probe->seqs().empty());
+  // The probe has never been active: its input is not announced yet (no writer matches it), so nothing
+  // reaches it, nothing is taken and refused, and nothing is replayed on activation.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(probe->in_matched(), 0);
+  EXPECT_EQ(probe->refused_in(), 0u);
 
   ASSERT_TRUE(host.activate_all().ok);
+  ASSERT_TRUE(wait_until([&] { return probe->in_matched() == 1; }));
   EXPECT_EQ(probe->write_now(4), WriteResult::Ok);
   EXPECT_EQ(talker->say(5), WriteResult::Ok);
   ASSERT_TRUE(wait_until([&] { return probe->seqs().size() == 1; }));
-  EXPECT_EQ(probe->seqs()[0], 5u);                           // the refused samples are not replayed
+  EXPECT_EQ(probe->seqs()[0], 5u);
 
   host.deactivate_all();
   EXPECT_EQ(probe->write_now(6), WriteResult::NotActive);
+  EXPECT_EQ(talker->say(6), WriteResult::Ok);                // when_inactive: the talker still says
+  EXPECT_EQ(talker->say(7), WriteResult::Ok);
+  ASSERT_TRUE(wait_until([&] { return probe->refused_in() == 2; }));   // volatile: taken and counted
   const auto st = host.status();
   EXPECT_EQ(find_status(st, "probe")->state, LifecycleState::Inactive);
   EXPECT_EQ(find_status(st, "probe")->samples_refused, 2u);
   EXPECT_EQ(find_status(st, "probe")->writes_refused, 3u);
   EXPECT_EQ(find_status(st, "talker")->writes_refused, 2u);
+
+  ASSERT_TRUE(host.activate_all().ok);
+  EXPECT_EQ(talker->say(8), WriteResult::Ok);
+  ASSERT_TRUE(wait_until([&] { return probe->seqs().size() == 2; }));
+  EXPECT_EQ(probe->seqs(), (std::vector<uint64_t>{5, 8}));   // the refused samples are not replayed
 }
 
 // idl/README.md: writers set schema_version. The runtime stamps TopicTraits<T>::schema_version into the
@@ -202,12 +214,56 @@ TEST(Durability, LateJoinerGetsTheLatchedSampleOnActivation) {
 
   ProcessHost late(comp, "late", quiet_options());   // another participant, created afterwards
   auto* probe = dynamic_cast<TestProbe*>(late.component("probe"));
-  // Received before activation, kept in the reader's history rather than refused:
+  // Not active yet: its latched input is not even announced, nothing reaches it before activation:
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_TRUE(probe->latched_seqs().empty());
   ASSERT_TRUE(late.start().ok);
   ASSERT_TRUE(wait_until([&] { return !probe->latched_seqs().empty(); }));
   EXPECT_EQ(probe->latched_seqs(), std::vector<uint64_t>{8});
+}
+
+// A reliable keep-all stream loses nothing at start-up: the consumer's reader is announced (and so matched by
+// the writer, which `wait_for_readers` waits for) only once its component is active. Before, the reader existed
+// from the host's construction: a writer that had matched it sent samples that the not yet configured sink's
+// input took and refused, lost for good (the flaky Faults.KilledProcessIsRestartedWhileOthersKeepExchanging:
+// seq 0 missing when the consumer process was slow to activate). Here the window is stretched to 300 ms.
+TEST(Host, ReliableStreamLosesNothingWhileTheConsumerIsStillStarting) {
+  const std::string report = ::testing::TempDir() + "pbd_runtime_starting_sink_report.yaml";
+  std::remove(report.c_str());
+  auto comp = make_composition(
+      149, {make_process("producer", {make_instance("example_source", "source",
+                                                    {{"rate_hz", 500.0}, {"count", int64_t{100}}, {"seed", int64_t{5}},
+                                                     {"wait_for_readers", int64_t{1}}})}),
+            make_process("consumer", {make_instance("example_sink", "sink",
+                                                    {{"expected_count", int64_t{100}}, {"seed", int64_t{5}},
+                                                     {"expected_source", std::string("source")},
+                                                     {"report", report}})})});
+  ProcessHost producer(comp, "producer", quiet_options());
+  ASSERT_TRUE(producer.start().ok);
+  auto* source = dynamic_cast<examples::ExampleSource*>(producer.component("source"));
+  ASSERT_NE(source, nullptr);
+
+  ProcessHost consumer(comp, "consumer", quiet_options());   // constructed (readers exist), not started yet
+  auto* sink = dynamic_cast<examples::ExampleSink*>(consumer.component("sink"));
+  ASSERT_NE(sink, nullptr);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));   // discovery has had time to match
+  EXPECT_EQ(source->matched(), 0) << "the reader of a component that is not active is announced";
+  EXPECT_EQ(find_status(consumer.status(), "sink")->samples_refused, 0u);
+
+  ASSERT_TRUE(consumer.configure_all().ok);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));   // configured, not active: still not announced
+  EXPECT_EQ(source->matched(), 0);
+  ASSERT_TRUE(consumer.activate_all().ok);
+  EXPECT_TRUE(wait_until([&] { return sink->summary().complete; }))
+      << "ok " << sink->summary().ok << ", missing " << sink->summary().missing << ", refused "
+      << find_status(consumer.status(), "sink")->samples_refused;
+  const auto s = sink->summary();
+  EXPECT_EQ(s.ok, 100u);
+  EXPECT_EQ(s.duplicates, 0u);
+  EXPECT_EQ(s.bad, 0u);
+  EXPECT_EQ(find_status(consumer.status(), "sink")->samples_refused, 0u);
+  consumer.shutdown();
+  producer.shutdown();
 }
 
 TEST(Heartbeat, StatusCarriesStateCountersAndIdentity) {
