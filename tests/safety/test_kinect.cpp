@@ -82,6 +82,26 @@ TEST(Kinect, AFakenectDumpReplaysThroughTheRealLibfreenectPath) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Kinect, APauseInTheRecordingIsReportedAsNoFramesAndStreamingResumes) {
+  if (!std::filesystem::exists(PBD_FAKENECT_LIBDIR "/libfreenect.so.0.5"))
+    GTEST_SKIP() << "fakenect's library is not installed (apt-get install libfreenect-bin): " PBD_FAKENECT_LIBDIR;
+  const std::string dir = (std::filesystem::temp_directory_path() / ("pbd_fakenect_pause_" + std::to_string(getpid()))).string();
+  std::filesystem::remove_all(dir);
+  pbd::scene::Scene s;
+  s.sensor.camera_to_base = pbd::scene::look_at({2.6, 1.8, 2.5}, {-0.3, -0.1, 0.5});
+  pbd::scene::Renderer r(s.sensor);
+  const auto img = r.render(s, 0, 1, 0);
+  {
+    pbd::scene::DumpWriter w(dir);
+    for (int k = 0; k < 6; ++k) w.add_depth(img.data(), 10.0 + k / 30.0 + (k >= 3 ? 0.5 : 0.0), 1000u * k);   // 0.5 s gap after frame 3
+  }
+  const std::string out = run("env FAKENECT_PATH=" + dir + " LD_LIBRARY_PATH=" PBD_FAKENECT_LIBDIR " " PBD_KINECT_PROBE " --seconds 10 2>&1");
+  EXPECT_NE(out.find("status-change no frames after 3 frames"), std::string::npos) << out;
+  EXPECT_NE(out.find("status-change streaming after 4 frames"), std::string::npos) << out;
+  EXPECT_NE(out.find("status ended frames 6"), std::string::npos) << out;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Kinect, WithoutADeviceTheRealLibraryReportsItAbsentAndDeliversNothing) {
   const std::string out = run("env -u FAKENECT_PATH " PBD_KINECT_PROBE " --seconds 1 2>&1");
   if (out.find("start streaming") != std::string::npos || out.find("start no frames") != std::string::npos)

@@ -56,10 +56,24 @@ void KinectSource::set_status(Status s, std::string text) {
   text_ = std::move(text);
 }
 
-Status KinectSource::status() const noexcept { return status_.load(); }
+// Judged on every read as well as in the loop: under fakenect the event call itself sleeps through a
+// pause in the recording, so the loop cannot notice the silence until the next frame.
+Status KinectSource::status() const noexcept {
+  const Status s = status_.load();
+  if (s == Status::Streaming &&
+      static_cast<double>(clock_ns(CLOCK_MONOTONIC) - last_frame_mono_.load()) * 1e-9 > opt_.frame_timeout)
+    return Status::NoFrames;
+  return s;
+}
 
 std::string KinectSource::status_text() const {
+  const double since = static_cast<double>(clock_ns(CLOCK_MONOTONIC) - last_frame_mono_.load()) * 1e-9;
   std::lock_guard<std::mutex> lock(text_mutex_);
+  if (status_.load() == Status::Streaming && since > opt_.frame_timeout) {
+    char text[96];
+    std::snprintf(text, sizeof text, "no frames for %.3f s (limit %.3f s)", since, opt_.frame_timeout);
+    return text;
+  }
   return text_;
 }
 

@@ -31,8 +31,14 @@ int main(int argc, char** argv) {
   });
   std::printf("start %s\n", pbd::kinect::status_name(st));
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  auto shown = st;
   while (std::chrono::steady_clock::now() < end) {
     const auto s = src.status();
+    if (s != shown) {
+      std::printf("status-change %s after %llu frames\n", pbd::kinect::status_name(s), static_cast<unsigned long long>(src.frames()));
+      std::fflush(stdout);
+      shown = s;
+    }
     if (s == pbd::kinect::Status::Ended || s == pbd::kinect::Status::DeviceAbsent) break;
     if (max_frames && src.frames() >= max_frames) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
