@@ -262,6 +262,53 @@ TEST(Monitor, APersonWalkingInSlowsAndStopsTheArmAndItResumesAfterDwellAndRamp) 
   EXPECT_GT(last_scale, 0.0);
 }
 
+TEST(Monitor, MillimetreFramesGiveTheSameDecisionAsRawDisparity) {
+  Rig rig;
+  rig.scene.robot.q = {0.4, -1.9, 1.2, -1.0, -1.57, 0};
+  MonitorConfig raw_cfg = monitor_config(rig.scene), mm_cfg = raw_cfg;
+  mm_cfg.unit = DepthUnit::Millimetres;
+  SafetyMonitor raw(raw_cfg), mm(mm_cfg);
+  auto to_mm = [](const std::vector<std::uint16_t>& in) {
+    std::vector<std::uint16_t> out(in.size());
+    for (std::size_t i = 0; i < in.size(); ++i) out[i] = static_cast<std::uint16_t>(std::lround(raw_to_metres(in[i]) * 1000));
+    return out;
+  };
+  std::mt19937_64 rng(4);
+  for (int k = 0; k < 4; ++k) {
+    rig.scene.robot.q = random_pose(rng);
+    const auto img = rig.renderer.render(rig.scene, 0, 6, 900 + k);
+    const auto img_mm = to_mm(img);
+    RobotState rs = rig.robot(0);
+    DepthImageView a, b;
+    a.data = img.data();
+    b.data = img_mm.data();
+    b.unit = DepthUnit::Millimetres;
+    raw.add_background_frame(a, rs);
+    mm.add_background_frame(b, rs);
+  }
+  raw.finish_background();
+  mm.finish_background();
+  rig.scene.robot.q = {0.4, -1.9, 1.2, -1.0, -1.57, 0};
+  scene::Person p;
+  p.path = {{1.3, 0.5, 0}};
+  rig.scene.people = {p};
+  const auto img = rig.renderer.render(rig.scene, 0, 6, 1);
+  const auto img_mm = to_mm(img);
+  DepthImageView a, b;
+  a.data = img.data();
+  a.seq = b.seq = 1;
+  b.data = img_mm.data();
+  b.unit = DepthUnit::Millimetres;
+  const SafetyResult ra = raw.process(a, rig.robot(0), 0), rb = mm.process(b, rig.robot(0), 0);
+  ASSERT_TRUE(std::isfinite(ra.min_distance)) << ra.reason_text;
+  EXPECT_NEAR(rb.min_distance, ra.min_distance, 0.01);
+  // Millimetre depth has a finer resolution than one disparity step, so its Z_d is smaller.
+  EXPECT_LT(rb.sensor_uncertainty, ra.sensor_uncertainty);
+  EXPECT_NEAR(rb.valid_fraction, ra.valid_fraction, 1e-12);
+  // A raw frame handed to the millimetre monitor is a bad frame (latched).
+  EXPECT_EQ(mm.process(a, rig.robot(0), 0).fault, Fault::BadFrame);
+}
+
 TEST(Monitor, FaultsLatchUntilAnExplicitRestart) {
   Rig rig;
   MonitorConfig cfg = monitor_config(rig.scene);
