@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <stdexcept>
@@ -260,6 +261,61 @@ TEST(Monitor, APersonWalkingInSlowsAndStopsTheArmAndItResumesAfterDwellAndRamp) 
   EXPECT_GT(left_stop_at, stop_seen) << "resumed after the person left";
   EXPECT_TRUE(clear_after);
   EXPECT_GT(last_scale, 0.0);
+}
+
+TEST(Monitor, InSteadyStateTheSpeedScaleIsExactlyTheFormulasOverSeededDistances) {
+  Rig rig;
+  rig.scene.robot.q = {0.4, -1.9, 1.2, -1.0, -1.57, 0};
+  MonitorConfig cfg = monitor_config(rig.scene);
+  cfg.zones.dwell = 0.2;
+  cfg.zones.ramp_rate = 5.0;
+  SafetyMonitor m(cfg);
+  learn_background(m, rig.renderer, rig.scene, 10);
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> U(0, 1);
+  int slow = 0, stop = 0, clear = 0;
+  double t = 0;
+  for (int k = 0; k < 12; ++k) {
+    scene::Person p;
+    const double ang = 3.6 + 1.0 * U(rng), rad = 1.5 + 1.1 * U(rng);   // beyond the arm, seen past it
+    p.path = {{rad * std::cos(ang), rad * std::sin(ang), 0}};
+    rig.scene.people = {p};
+    const auto img = rig.renderer.render(rig.scene, 0, 55, k);
+    m.restart(ns(t));
+    SafetyResult r;
+    for (int f = 0; f < 30; ++f) {   // the same image as fresh frames for 1 s: dwell and ramp settle
+      t += kPeriod;
+      DepthImageView v;
+      v.data = img.data();
+      v.seq = static_cast<std::uint64_t>(k * 100 + f + 1);
+      v.stamp_ns = ns(t);
+      r = m.process(v, rig.robot(t), ns(t));
+      ASSERT_EQ(r.fault, Fault::None) << r.reason_text;
+    }
+    ASSERT_TRUE(std::isfinite(r.min_distance)) << "placement " << k << " at " << rad << " m, " << ang << " rad not seen";
+    const double v_max = m.separation().max_speed(r.min_distance, r.sensor_uncertainty);
+    EXPECT_DOUBLE_EQ(r.max_speed, v_max);
+    if (v_max == 0) {
+      ++stop;
+      EXPECT_EQ(r.zone, Zone::Stop);
+      EXPECT_EQ(r.speed_scale, 0.0);
+    } else {
+      EXPECT_DOUBLE_EQ(r.speed_scale, v_max / cfg.separation.robot_max_speed) << r.reason_text;
+      if (v_max < cfg.separation.robot_max_speed) {
+        ++slow;
+        EXPECT_EQ(r.zone, Zone::Slow);
+      } else {
+        ++clear;
+        // Full speed; the zone is Clear once the distance also clears the hysteresis margin.
+        const bool beyond = m.separation().max_speed(r.min_distance - cfg.zones.hysteresis, r.sensor_uncertainty) >=
+                            cfg.separation.robot_max_speed;
+        EXPECT_EQ(r.zone, beyond ? Zone::Clear : Zone::Slow);
+      }
+    }
+  }
+  EXPECT_GT(slow, 0);
+  EXPECT_GT(stop + clear, 0);
+  std::printf("steady state: %d stop, %d slow, %d clear\n", stop, slow, clear);
 }
 
 TEST(Monitor, MillimetreFramesGiveTheSameDecisionAsRawDisparity) {
