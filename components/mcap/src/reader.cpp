@@ -17,6 +17,11 @@ struct Reader::Impl {
   std::vector<uint8_t> rec;        // one record's bytes read from the file
   std::vector<uint8_t> idx;        // a message index record
   std::vector<std::pair<uint64_t, uint64_t>> entries;
+  // A read window: small records are served from one pread of up to kWindow bytes (syscalls are the cost of
+  // scanning files of small records).
+  static constexpr uint64_t kWindow = 256 * 1024;
+  Buffer win;
+  uint64_t win_off = 0, win_len = 0;
 };
 
 namespace {
@@ -65,6 +70,26 @@ void Reader::read_at(uint64_t offset, uint64_t n, std::vector<uint8_t>& into, in
   if (offset > size_ || n > size_ - offset)
     throw Error("needs " + std::to_string(n) + " bytes at offset " + std::to_string(offset) + " but the file has " + std::to_string(size_), offset, opcode);
   into.resize(size_t(n));
+  auto& I = *impl_;
+  if (n <= I.kWindow) {
+    if (!(offset >= I.win_off && offset + n <= I.win_off + I.win_len)) {
+      const uint64_t len = std::min<uint64_t>(I.kWindow, size_ - offset);
+      uint8_t* w = I.win.reserve(size_t(I.kWindow));
+      I.win_len = 0;
+      size_t got = 0;
+      while (got < len) {
+        ssize_t r = ::pread(fd_, w + got, size_t(len - got), off_t(offset + got));
+        if (r < 0 && errno == EINTR) continue;
+        if (r < 0) throw Error(std::string("read failed: ") + std::strerror(errno), offset + got, opcode);
+        if (r == 0) throw Error("file ended early (truncated while reading?)", offset + got, opcode);
+        got += size_t(r);
+      }
+      I.win_off = offset;
+      I.win_len = len;
+    }
+    if (n) std::memcpy(into.data(), I.win.p.get() + (offset - I.win_off), size_t(n));
+    return;
+  }
   size_t done = 0;
   while (done < n) {
     ssize_t r = ::pread(fd_, into.data() + done, size_t(n - done), off_t(offset + done));

@@ -318,7 +318,7 @@ void Writer::close() {
   put_bytes(s, kMagic, sizeof kMagic);
   write_raw(s.data(), s.size());
   flush_buffer();
-  if (opt_.durability != Durability::None && ::fdatasync(fd_) != 0) io_error("fdatasync failed", path_, offset_);
+  if (opt_.durability == Durability::FlushAndSync && ::fdatasync(fd_) != 0) io_error("fdatasync failed", path_, offset_);
   int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) io_error("close failed", path_, offset_);
