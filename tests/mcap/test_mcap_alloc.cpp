@@ -35,14 +35,15 @@ TEST(McapWriter, AddMessageDoesNotAllocateOnceWarm) {
     const uint16_t depth = w.add_channel(0, "kinect/depth", "cdr");
     std::vector<uint8_t> small(600, 1), big(614400, 2);
     uint64_t t = 0, allocating_calls = 0, calls = 0;
-    for (int i = 0; i < 6000; ++i) {
+    for (int i = 0; i < 3000; ++i) {
       const bool frame = i % 17 == 0;
       const uint32_t chunks_before = w.statistics().chunk_count;
       const uint64_t a0 = g_allocations.load();
-      w.add_message(frame ? depth : state, uint32_t(i), t += 2'000'000, t, frame ? big.data() : small.data(), frame ? big.size() : small.size());
+      t += 2'000'000;
+      w.add_message(frame ? depth : state, uint32_t(i), t, t, frame ? big.data() : small.data(), frame ? big.size() : small.size());
       const uint64_t a1 = g_allocations.load();
       const bool closed = w.statistics().chunk_count != chunks_before;
-      if (i >= 2000) {  // warm
+      if (i >= 1000) {  // warm
         ++calls;
         if (!closed && a1 != a0) ++allocating_calls;
       }

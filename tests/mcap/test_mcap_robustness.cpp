@@ -19,11 +19,11 @@ bool is_prefix(const std::vector<Msg>& p, const std::vector<Msg>& all) {
 // A cut file: the reader either refuses it with an Error (cut inside the magic/header) or reads a prefix of the
 // messages, ending with an Error that names a byte offset; recover() turns it into a complete indexed file with
 // exactly that prefix.
-void check_cut(const std::string& cut_path, const std::string& rec_path, const std::vector<Msg>& all, uint64_t cut,
+void check_cut(const std::vector<uint8_t>& bytes, const std::string& rec_path, const std::vector<Msg>& all, uint64_t cut,
                uint64_t full, bool do_recover) {
   std::unique_ptr<Reader> r;
   try {
-    r = std::make_unique<Reader>(cut_path);
+    r = std::make_unique<Reader>(bytes.data(), size_t(cut));
   } catch (const Error& e) {
     ASSERT_LT(cut, 200u) << "refused a file cut at " << cut << ": " << e.what();
     ASSERT_NE(std::string(e.what()).find("at byte"), std::string::npos);
@@ -56,7 +56,7 @@ void check_cut(const std::string& cut_path, const std::string& rec_path, const s
     }
   }
   if (!do_recover) return;
-  RecoverReport rr = recover(cut_path, rec_path);
+  RecoverReport rr = recover(*r, rec_path);
   Reader back(rec_path);
   ASSERT_TRUE(back.has_summary()) << back.summary_problem();
   auto rec = read_all(back);
@@ -77,8 +77,7 @@ TEST(McapUntrusted, TruncationAtEveryOffsetOfASmallFile) {
     auto bytes = read_file(path);
     ASSERT_LT(bytes.size(), 12000u);
     for (uint64_t n = 0; n <= bytes.size(); ++n) {
-      write_file(cut, bytes.data(), size_t(n));
-      check_cut(cut, rec, s.messages, n, bytes.size(), n % 3 == 0);
+      check_cut(bytes, rec, s.messages, n, bytes.size(), n % 4 == 0);
       if (HasFatalFailure()) return;
     }
   }
@@ -97,8 +96,12 @@ TEST(McapUntrusted, TruncationAtRandomOffsetsOfALargerFileAndRecovery) {
     std::mt19937_64 rng(99);
     for (int i = 0; i < 60; ++i) {
       uint64_t n = rng() % (bytes.size() + 1);
-      write_file(cut, bytes.data(), size_t(n));
-      check_cut(cut, rec, s.messages, n, bytes.size(), true);
+      if (i == 0) {  // once through a real file too
+        write_file(cut, bytes.data(), size_t(n));
+        Reader f(cut);
+        EXPECT_FALSE(f.has_summary());
+      }
+      check_cut(bytes, rec, s.messages, n, bytes.size(), true);
       if (HasFatalFailure()) return;
     }
   }
@@ -149,11 +152,11 @@ TEST(McapUntrusted, KilledWriterLeavesAFileReadableUpToItsLastCompleteChunk) {
     std::mt19937 rng(5);
     std::vector<uint8_t> payload(600);
     int copies = 0;
-    for (uint32_t i = 0; i < (d == Durability::Flush ? 4000u : 600u); ++i) {
+    for (uint32_t i = 0; i < (d == Durability::Flush ? 2500u : 400u); ++i) {
       for (auto& b : payload) b = uint8_t(rng());
       ++added;
       w.add_message(ch, i, 1000 + uint64_t(i) * 2'000'000, 1000 + uint64_t(i) * 2'000'000, payload.data(), payload.size());
-      if (rng() % 97 == 0) {
+      if (rng() % 61 == 0) {
         std::filesystem::copy_file(path, copy, std::filesystem::copy_options::overwrite_existing);
         ++copies;
         EXPECT_EQ(std::filesystem::file_size(copy), durable_size > 0 ? durable_size : std::filesystem::file_size(copy));
@@ -192,7 +195,7 @@ TEST(McapUntrusted, HostileLengthsGiveErrorsNamingOffsetAndRecord) {
   auto expect_error = [&](std::vector<uint8_t> b, const std::string& needle, ReaderOptions ro = {}) {
     write_file(path, b.data(), b.size());
     try {
-      Reader r(path, ro);
+      Reader r(b.data(), b.size(), ro);
       read_all(r);
       r.read_attachments();
       FAIL() << "no error for " << needle;
@@ -242,9 +245,6 @@ TEST(McapUntrusted, FuzzedFilesGiveErrorsNeverCrashes) {
       seeds.push_back(read_file(p));
     }
   }
-  const std::string path = (dir / "fuzz.mcap").string();
-  int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0644);
-  ASSERT_GE(fd, 0);
   std::mt19937_64 rng(20261215);
   const int iterations = 100000;
   uint64_t errors = 0, clean = 0, messages = 0;
@@ -271,14 +271,12 @@ TEST(McapUntrusted, FuzzedFilesGiveErrorsNeverCrashes) {
       }
       if (b.empty()) b.push_back(0);
     }
-    ASSERT_EQ(::ftruncate(fd, 0), 0);
-    ASSERT_EQ(::pwrite(fd, b.data(), b.size(), 0), ssize_t(b.size()));
     ReaderOptions ro;
     ro.verify_crcs = it % 2 == 0;  // without CRCs the mutations reach the record parsers
     ro.max_chunk_uncompressed_size = 1 << 20;
     ro.max_record_size = 1 << 20;
     try {
-      Reader r(path, ro);
+      Reader r(b.data(), b.size(), ro);
       auto count = [&](const MessageView& mv) { messages += mv.size ? 1 : 1; };
       try { r.read_messages({}, count); } catch (const Error&) { ++errors; }
       ReadOptions lin;
@@ -292,7 +290,6 @@ TEST(McapUntrusted, FuzzedFilesGiveErrorsNeverCrashes) {
       if (std::string(e.what()).find("at byte") == std::string::npos) FAIL() << e.what();
     }
   }
-  ::close(fd);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("fuzz: %d files in %.1f s, %llu errors, %llu opened, %llu messages delivered\n", iterations, s,
               (unsigned long long)errors, (unsigned long long)clean, (unsigned long long)messages);

@@ -33,13 +33,28 @@ Reader::Reader(const std::string& path, ReaderOptions options) : path_(path), op
   fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) throw Error(std::string("cannot open: ") + std::strerror(errno), 0, -1, path);
   struct stat st {};
-  if (::fstat(fd_, &st) != 0) throw Error(std::string("cannot stat: ") + std::strerror(errno), 0, -1, path);
-  size_ = uint64_t(st.st_size);
-  std::vector<uint8_t> b;
-  if (size_ < sizeof kMagic + kRecordHeader) {
+  if (::fstat(fd_, &st) != 0) {
     ::close(fd_);
     fd_ = -1;
-    throw Error("file of " + std::to_string(size_) + " bytes is too short to be an MCAP file", 0, -1, path);
+    throw Error(std::string("cannot stat: ") + std::strerror(errno), 0, -1, path);
+  }
+  size_ = uint64_t(st.st_size);
+  open_checks();
+}
+
+Reader::Reader(const void* data, size_t size, ReaderOptions options, std::string name)
+    : path_(std::move(name)), opt_(options), size_(size) {
+  mem_ = static_cast<const uint8_t*>(data);
+  impl_ = std::make_unique<Impl>();
+  open_checks();
+}
+
+void Reader::open_checks() {
+  std::vector<uint8_t> b;
+  if (size_ < sizeof kMagic + kRecordHeader) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    throw Error("file of " + std::to_string(size_) + " bytes is too short to be an MCAP file", 0, -1, path_);
   }
   try {
     read_at(0, sizeof kMagic + kRecordHeader, b, -1);
@@ -55,9 +70,9 @@ Reader::Reader(const std::string& path, ReaderOptions options) : path_(path), op
     header_.profile = c.str("profile");
     header_.library = c.str("library");
   } catch (const Error& e) {
-    ::close(fd_);
+    if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
-    throw Error(e.reason(), e.offset(), e.opcode(), path);
+    throw Error(e.reason(), e.offset(), e.opcode(), path_);
   }
   load_summary();
 }
@@ -70,6 +85,10 @@ void Reader::read_at(uint64_t offset, uint64_t n, std::vector<uint8_t>& into, in
   if (offset > size_ || n > size_ - offset)
     throw Error("needs " + std::to_string(n) + " bytes at offset " + std::to_string(offset) + " but the file has " + std::to_string(size_), offset, opcode);
   into.resize(size_t(n));
+  if (mem_) {
+    if (n) std::memcpy(into.data(), mem_ + offset, size_t(n));
+    return;
+  }
   auto& I = *impl_;
   if (n <= I.kWindow) {
     if (!(offset >= I.win_off && offset + n <= I.win_off + I.win_len)) {
@@ -483,9 +502,12 @@ std::vector<Metadata> Reader::read_metadata() {
 }
 
 RecoverReport recover(const std::string& input, const std::string& output, WriterOptions options) {
+  Reader r(input);
+  return recover(r, output, std::move(options));
+}
+
+RecoverReport recover(Reader& r, const std::string& output, WriterOptions options) {
   RecoverReport rep;
-  ReaderOptions ro;
-  Reader r(input, ro);
   rep.input_size = r.file_size();
   options.profile = r.header().profile;
   Writer w(output, options);

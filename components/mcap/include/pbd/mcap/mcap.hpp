@@ -231,6 +231,8 @@ struct RecordVisitor {
 class Reader {
  public:
   explicit Reader(const std::string& path, ReaderOptions options = {});  // throws Error (not MCAP, I/O)
+  // A file held in memory (not copied: `data` must outlive the reader); `name` appears in error messages.
+  Reader(const void* data, size_t size, ReaderOptions options = {}, std::string name = "<memory>");
   ~Reader();
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -257,7 +259,9 @@ class Reader {
  private:
   struct Impl;
   void read_at(uint64_t offset, uint64_t n, std::vector<uint8_t>& into, int opcode);
+  void open_checks();
   void load_summary();
+  const uint8_t* mem_ = nullptr;
   std::string path_;
   ReaderOptions opt_;
   int fd_ = -1;
@@ -285,6 +289,7 @@ struct RecoverReport {
 // that is truncated or fails its CRC are lost; everything before it is kept. Throws Error only when `input`
 // is not an MCAP file at all (or on I/O errors).
 RecoverReport recover(const std::string& input, const std::string& output, WriterOptions options = {});
+RecoverReport recover(Reader& input, const std::string& output, WriterOptions options = {});
 
 // CRC-32 (ISO-HDLC, as the specification uses), incremental: crc32(crc32(0, a), b) == crc32(0, a+b).
 uint32_t crc32(uint32_t crc, const void* data, size_t size);
