@@ -10,6 +10,9 @@ namespace {
 std::atomic<uint64_t> g_allocations{0};
 }  // namespace
 
+// Counting replacements of the global allocation functions (malloc/free underneath, as a pair).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -17,6 +20,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 using namespace pbd::mcap;
 using namespace pbd::mcap::test;

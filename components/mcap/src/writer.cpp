@@ -26,7 +26,7 @@ Writer::Writer(const std::string& path, WriterOptions options) : path_(path), op
   if (fd_ < 0) io_error("cannot create the file", path, 0);
   impl_ = std::make_unique<Impl>(opt_.compression, opt_.compression_level);
   out_.reserve(std::max<size_t>(opt_.write_buffer, 1 << 16) + (1 << 16));
-  chunk_.reserve(size_t(std::min<uint64_t>(opt_.chunk_size, uint64_t(1) << 30)) + (1 << 16));
+  chunk_.reserve(size_t(std::min<uint64_t>(opt_.chunk_size, uint64_t(64) << 20)) + (1 << 16));  // grows once beyond
   scratch_.reserve(1 << 16);
   write_raw(kMagic, sizeof kMagic);
   std::vector<uint8_t> h;
