@@ -1,5 +1,6 @@
 // Exact gradients of the SEDS costs and constraints against central finite differences, at random points.
 #include "pbd/seds/ds.hpp"
+#include "pbd/seds/gmm.hpp"
 #include "pbd/seds/seds.hpp"
 
 #include <gtest/gtest.h>
@@ -283,6 +284,89 @@ TEST(SedsProblem, ProjectFeasibleClampsOnlyTheUnstableComponents) {
       }
       EXPECT_GT(unstable_seen, 0);  // the random points do exercise the clamping
     }
+}
+
+}  // namespace
+
+namespace {
+
+using namespace pbd::seds;
+
+// Components far apart (most points have weights below e⁻⁴⁰ of their largest for all but one component: the passes
+// for d = 2, 3 skip those): the cost must still equal the mixture's own figures computed independently — the
+// likelihood from gmm.hpp's log-sum-exp density of to_joint(θ), the MSE from the evaluator's learned field of
+// to_model(θ) — and the gradient its central differences.
+TEST(SedsProblem, SeparatedComponentsCostMatchesTheMixtureAndGradientDifferences) {
+  for (int d : {2, 3}) {
+    std::mt19937_64 rng(40 + d);
+    std::normal_distribution<double> N01;
+    const int K = 3, per = 50;
+    Eigen::MatrixXd centres = Eigen::MatrixXd::Zero(d, K);
+    centres(0, 0) = 2.0;
+    centres(1, 1) = 2.0;
+    centres(0, 2) = -2.0;
+    TrainingSet ts;
+    ts.x.resize(d, K * per);
+    ts.xd.resize(d, K * per);
+    for (int k = 0; k < K; ++k)
+      for (int j = 0; j < per; ++j) {
+        const int t = k * per + j;
+        for (int i = 0; i < d; ++i) ts.x(i, t) = centres(i, k) + 0.08 * N01(rng);
+        ts.xd.col(t) = -0.7 * ts.x.col(t);
+        for (int i = 0; i < d; ++i) ts.xd(i, t) += 0.05 * N01(rng);
+      }
+    ts.lengths = {K * per};
+    ts.target = Eigen::VectorXd::Zero(d);
+    Gmm g;
+    g.priors = Eigen::VectorXd::Constant(K, 1.0 / K);
+    g.means.resize(2 * d, K);
+    for (int k = 0; k < K; ++k) {
+      g.means.col(k).head(d) = centres.col(k);
+      g.means.col(k).tail(d) = -0.7 * centres.col(k);
+      Eigen::MatrixXd S = Eigen::MatrixXd::Identity(2 * d, 2 * d) * 0.01;
+      S.bottomLeftCorner(d, d) = -0.007 * Eigen::MatrixXd::Identity(d, d);
+      S.topRightCorner(d, d) = S.bottomLeftCorner(d, d);
+      g.covs.push_back(S);
+    }
+    Eigen::MatrixXd Z(2 * d, ts.size());
+    Z.topRows(d) = ts.x;
+    Z.bottomRows(d) = ts.xd;
+    for (auto obj : {Objective::Likelihood, Objective::Mse})
+      for (auto mode : {StabilityMode::Constraint, StabilityMode::Parametrised}) {
+        SedsProblem p(ts, obj, mode, K);
+        Eigen::VectorXd th = p.pack(g);
+        for (int i = 0; i < th.size(); ++i) th[i] += 0.02 * N01(rng);
+        // The case under test: some point's weight for some component is below e⁻⁴⁰ of its largest.
+        const Gmm joint = p.to_joint(th);
+        ASSERT_LT(responsibilities(joint, Z).minCoeff(), 1e-30) << "d " << d;
+        Eigen::VectorXd grad;
+        const double J = p.evaluate(th, &grad);
+        double ref = 0.0;
+        if (obj == Objective::Likelihood) {
+          ref = -log_likelihood(joint, Z) / ts.size();
+        } else {
+          const DsEvaluator ev(p.to_model(th));
+          Eigen::VectorXd f(d);
+          for (int t = 0; t < ts.size(); ++t) {
+            ev.velocity_normalised(ts.x.col(t), f);
+            ref += 0.5 * (f - ts.xd.col(t)).squaredNorm();
+          }
+          ref /= ts.size();
+        }
+        EXPECT_NEAR(J, ref, 1e-10 * std::max(1.0, std::abs(ref))) << "d " << d << " objective " << static_cast<int>(obj);
+        Eigen::VectorXd fd(th.size());
+        for (int i = 0; i < th.size(); ++i) {
+          const double h = 1e-6 * std::max(1.0, std::abs(th[i]));
+          Eigen::VectorXd tp = th, tm = th;
+          tp[i] += h;
+          tm[i] -= h;
+          fd[i] = (p.evaluate(tp) - p.evaluate(tm)) / (2 * h);
+        }
+        EXPECT_GT(grad.norm(), 1e-6);
+        EXPECT_LT(rel_err(grad, fd), 1e-5) << "d " << d << " objective " << static_cast<int>(obj) << " mode "
+                                           << static_cast<int>(mode);
+      }
+  }
 }
 
 }  // namespace

@@ -80,6 +80,12 @@ double lambda_max(const Eigen::MatrixXd& B, Eigen::VectorXd* v) {
 // Phi: NF×T column-major data features (point t's features contiguous), Th: K×NF row-major (row k = Θ_k), Mom: NF×K
 // column-major moments Σ_t w_kt φ_t, w: K scratch. Mathematically the same as the GEMM form of Impl::evaluate.
 
+// A component whose log-weight at a point is more than 40 below the point's largest has a weight below e⁻⁴⁰ ≈ 4e-18
+// of it: less than the rounding of the sum (2⁻⁵³ ≈ 1.1e-16) for K < 25. The passes take it as 0 (no exp, no moment
+// update): most points of a fitted mixture have one or two components that matter, so this saves most of the exps
+// (and the slow path of exp for the far components whose weights underflow) and of the moment updates.
+constexpr double kNegligibleLogit = -40.0;
+
 // Likelihood: J·T = −Σ_t log Σ_k exp(Θ_k·φ_t); with grad, Mom = Σ_t γ_kt φ_t (γ the responsibilities).
 template <int NF>
 double lik_pass(const double* Phi, int T, const double* Th, int K, double* Mom, double* w, bool grad) {
@@ -97,13 +103,15 @@ double lik_pass(const double* Phi, int T, const double* Th, int K, double* Mom, 
     }
     double s = 0.0;
     for (int k = 0; k < K; ++k) {
-      w[k] = std::exp(w[k] - amax);
+      const double z = w[k] - amax;
+      w[k] = z <= kNegligibleLogit ? 0.0 : std::exp(z);  // a NaN logit stays NaN (the cost is then not finite)
       s += w[k];
     }
     sum += amax + std::log(s);
     if (!grad) continue;
     const double inv = 1.0 / s;
     for (int k = 0; k < K; ++k) {
+      if (w[k] == 0.0) continue;
       const double g = w[k] * inv;
       double* m = Mom + static_cast<std::size_t>(k) * NF;
       for (int i = 0; i < NF; ++i) m[i] += g * ph[i];
@@ -136,7 +144,8 @@ double mse_pass(const double* Phi, const double* X, const double* V, int T, cons
     }
     double s = 0.0;
     for (int k = 0; k < K; ++k) {
-      w[k] = std::exp(w[k] - amax);
+      const double z = w[k] - amax;
+      w[k] = z <= kNegligibleLogit ? 0.0 : std::exp(z);  // a NaN logit stays NaN (the cost is then not finite)
       s += w[k];
     }
     const double inv = 1.0 / s;
@@ -169,6 +178,7 @@ double mse_pass(const double* Phi, const double* X, const double* V, int T, cons
     }
     for (int k = 0; k < K; ++k) {
       const double h = w[k];
+      if (h == 0.0) continue;
       const double beta = h * (y[static_cast<std::size_t>(K) * d + k] - cbar);
       double* m = Mom + static_cast<std::size_t>(k) * NF;
       for (int i = 0; i < NF; ++i) m[i] += beta * ph[i];
