@@ -4,7 +4,8 @@
 //  2. training time end to end (preprocessing + EM + SEDS, train_motion with K given, one thread) for 2-D motions of
 //     7 demos × 1000 points (synthetic S and angle shapes; LAIR and HelloWorld from the shipped data folder when
 //     present) and a 3-D motion of 9 × 1000: median and worst over repetitions, EM and SEDS apart, alone and with
-//     two busy training threads beside it; the previous defaults (SLSQP on every point, EM to 1e-10) measured in the
+//     two busy training threads beside it, wall-clock and the thread's CPU time, with the load average of the moment;
+//     the previous defaults (SLSQP on every point, EM to 1e-10) measured in the
 //     same run as the baseline; the flop count of one cost+gradient pass and of the whole fit, the rate reached and
 //     the machine's dense-GEMM rate measured in the same run (its practical peak).
 // The reference MATLAB figures (seds_method.md) are quoted, not measured.
@@ -32,6 +33,8 @@
 #include <thread>
 #include <vector>
 
+#include <time.h>
+
 namespace fs = std::filesystem;
 using namespace pbd::seds;
 using Clock = std::chrono::steady_clock;
@@ -45,6 +48,8 @@ struct Config {
   std::vector<int> ks3 = {8};
   std::vector<std::string> solvers;  // extra rows besides the defaults and the previous defaults
   bool load = true;
+  bool baseline = true;   // the previous-defaults rows
+  bool real = true;       // the rows on the shipped real data (when the folder is there)
   std::vector<std::string> objectives = {"likelihood", "mse"};
   int max_iter = 1000;
   int batches = 30;
@@ -57,10 +62,11 @@ struct Config {
   std::cerr << "pbd_bench_seds: " << msg << "\n"
             << "usage: pbd_bench_seds [--data DIR] [--reps N] [--k 6] [--k3 8] [--solvers ipopt,nlopt:slsqp,...|all]\n"
                "                      [--objectives likelihood,mse] [--max-iter N] [--batches N] [--calls N]\n"
-               "                      [--no-training] [--no-eval] [--no-load]\n"
+               "                      [--no-training] [--no-eval] [--no-load] [--no-baseline] [--no-real]\n"
                "  Rows: the defaults, the previous defaults (baseline) and one row per --solvers entry; nlopt:lbfgs and\n"
                "  nlopt:bobyqa run the parametrised (stable by construction) model, the others the SEDS constraint.\n"
-               "  --no-load skips the runs beside two busy training threads.\n";
+               "  --no-load skips the runs beside two busy training threads; --no-baseline the previous-defaults rows;\n"
+               "  --no-real the LAIR and HelloWorld motions (only the synthetic 2-D S and angle and 3-D S motions).\n";
   std::exit(2);
 }
 
@@ -82,6 +88,22 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 double worst(const std::vector<double>& v) { return v.empty() ? NAN : *std::max_element(v.begin(), v.end()); }
+
+// CPU time of the calling thread [s] (what a fit costs, whatever else the machine runs).
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// The 1-minute load average ("—" where unavailable).
+std::string load_average() {
+  double l[3] = {NAN, NAN, NAN};
+  if (getloadavg(l, 3) < 1) return "—";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.2f", l[0]);
+  return b;
+}
 
 std::string fmt(double v, int prec = 3) {
   if (!std::isfinite(v)) return "—";
@@ -143,6 +165,7 @@ std::vector<Dataset> datasets(const Config& c) {
     const char* units;
     BenchDataset kind;
   };
+  if (!c.real) return out;
   for (const Real r : {Real{"LAIR", "capricorn", "px", BenchDataset::Lair}, Real{"HelloWorld", "h", "cm", BenchDataset::HelloWorld}}) {
     const fs::path f = fs::path(c.data_dir) / r.folder / "csv" / (std::string(r.motion) + ".csv");
     if (!fs::exists(f)) {
@@ -165,20 +188,21 @@ std::vector<Dataset> datasets(const Config& c) {
   return out;
 }
 
-// The machine's practical peak: a dense double GEMM (Eigen, one thread, the flags this program is built with).
+// The machine's practical peak: a dense double GEMM (Eigen, one thread, the flags this program is built with), per
+// second of the thread's CPU time (best of 7: the highest rate the core delivered).
 double gemm_gflops() {
   const int n = 384;
   const Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n), B = Eigen::MatrixXd::Random(n, n);
   Eigen::MatrixXd C(n, n);
   std::vector<double> rates;
   for (int r = 0; r < 7; ++r) {
-    const auto t0 = Clock::now();
+    const double t0 = thread_cpu_s();  // CPU time: a descheduled thread does not lower the figure
     C.noalias() = A * B;
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double s = thread_cpu_s() - t0;
     g_sink = g_sink + C(0, 0);
     rates.push_back(2.0 * n * n * n / s * 1e-9);
   }
-  return median(rates);
+  return *std::max_element(rates.begin(), rates.end());
 }
 
 struct Row {
@@ -202,7 +226,7 @@ std::vector<Row> configurations(const Config& c, Objective obj) {
   old.em_tolerance = 1e-10;
   old.shaping.max_speed_factor = 0;
   old.shaping.min_rate_factor = 0;
-  rows.push_back({"previous defaults (baseline)", old});
+  if (c.baseline) rows.push_back({"previous defaults (baseline)", old});
   for (const auto& sname : c.solvers) {
     TrainConfig t = def;
     t.seds.solver = solver_from_string(sname);
@@ -214,7 +238,7 @@ std::vector<Row> configurations(const Config& c, Objective obj) {
 }
 
 struct Timing {
-  std::vector<double> total, em, seds;
+  std::vector<double> total, em, seds, cpu;  // wall [s] (total, EM, SEDS) and the thread's CPU time of the whole call
   TrainOutcome first;
   std::string error;
 };
@@ -224,7 +248,9 @@ Timing time_fits(const Dataset& ds, TrainConfig tc, int reps) {
   for (int r = 0; r < reps; ++r) {
     tc.seed = 1;  // the same fit every time: the spread is the machine's
     try {
-      TrainOutcome out = train_motion(ds.demos, tc);
+      const double c0 = thread_cpu_s();
+      TrainOutcome out = train_motion(ds.demos, tc);  // tc.threads = 1: every step runs on this thread
+      t.cpu.push_back(thread_cpu_s() - c0);
       t.total.push_back(out.seconds);
       t.em.push_back(out.em_seconds);
       t.seds.push_back(out.result.seconds);
@@ -261,19 +287,24 @@ void bench_training(const Config& c) {
   std::cout << "\n## Training time, end to end\n\n";
   const double peak = gemm_gflops();
   std::cout << "train_motion with K given, one thread, " << c.reps << " repetitions (median / worst) of the same fit; total = "
-               "preprocessing + k-means/EM + SEDS; EM and SEDS also apart (medians). \"beside 2\": the median while two "
-               "other threads train the same motion non-stop (on this 2-core machine: every core busy). Flops: one "
-               "cost+gradient pass (SedsProblem::flops_per_evaluation: multiply-adds 2, exp/log 20) and the whole fit "
-               "(SEDS evaluations × pass + EM iterations × its two passes; k-means and the solver's own work not counted); "
-               "rate = fit flops / median total time. Machine peak measured in this run: dense GEMM 384³, one thread, "
-               << fmt(peak) << " GFLOP/s. Baseline in the same run: the previous defaults (NLopt SLSQP with the "
+               "preprocessing + k-means/EM + SEDS, wall-clock; CPU = the CPU time of the thread that ran the whole call "
+               "(CLOCK_THREAD_CPUTIME_ID: what the fit costs, without the time the thread waited for a core while other jobs "
+               "ran); EM and SEDS also apart (wall medians). \"beside 2\": the same while two other threads train the same "
+               "motion non-stop (on a 2-core machine: every core busy). load: the 1-minute load average when the row started "
+               "(this program's threads included). Flops: one cost+gradient pass (SedsProblem::flops_per_evaluation: "
+               "multiply-adds 2, exp/log 20) and the whole fit (SEDS evaluations × pass + EM iterations × its two passes; "
+               "k-means and the solver's own work not counted); rate = fit flops / median CPU time. Machine peak measured in "
+               "this run: dense GEMM 384³, one thread, best of 7 per CPU second: "
+            << fmt(peak) << " GFLOP/s. Load average at the start: " << load_average()
+            << ". Baseline in the same run: the previous defaults (NLopt SLSQP with the "
                "stability constraint on every sample, EM to 1e-10).\n"
                "Reference (SEDS v1.95 under GNU Octave 7.3 with Octave's SQP, LASA Angle/Sshape, 7×1000, K = 4–6; "
                "quoted from docs, not measured here): likelihood 5–31 s per fit, MSE 51–140 s per fit (500-iteration cap).\n\n";
   const std::vector<Dataset> sets = datasets(c);
-  std::cout << "| data | objective | configuration (solver, stability) | K | total median [s] | worst [s] | beside 2 [s] | EM [s] | "
-               "SEDS [s] | evaluations | pass [MFLOP] | fit [GFLOP] | rate [GFLOP/s] | of peak | train Vrmse | status |\n"
-               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::cout << "| data | objective | configuration (solver, stability) | K | total median [s] | worst [s] | CPU median [s] | "
+               "CPU worst [s] | beside 2: median [s] | worst [s] | CPU median [s] | EM [s] | SEDS [s] | evaluations | "
+               "pass [MFLOP] | fit [GFLOP] | rate [GFLOP/s] | of peak | train Vrmse | load | status |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& ds : sets) {
     for (const auto& obj : c.objectives) {
       const Objective o = obj == "mse" ? Objective::Mse : Objective::Likelihood;
@@ -282,10 +313,10 @@ void bench_training(const Config& c) {
           TrainConfig tc = row.config;
           tc.k = k;
           tc.preprocess = ds.preprocess;
+          const std::string load = load_average();  // at the start of the row's measurement
           const Timing t = time_fits(ds, tc, c.reps);
-          std::vector<double> beside;
-          if (c.load && t.error.empty())
-            beside_two_busy_threads(ds, tc, [&] { beside = time_fits(ds, tc, c.reps).total; });
+          Timing beside;
+          if (c.load && t.error.empty()) beside_two_busy_threads(ds, tc, [&] { beside = time_fits(ds, tc, c.reps); });
           const TrainOutcome& out = t.first;
           double pass = NAN, fit = NAN, vr = NAN;
           std::string status = t.error.empty() ? to_string(out.result.status) : "error: " + t.error;
@@ -297,13 +328,14 @@ void bench_training(const Config& c) {
             fit = out.result.evaluations * pass + out.em_iterations * em_iter;
             if (out.result.status != TrainStatus::Failed) vr = evaluate(out.result.model, out.prepared).mean.vrmse;
           }
-          const double rate = fit / median(t.total) * 1e-9;
+          const double rate = fit / median(t.cpu) * 1e-9;  // per CPU second: the load of other jobs does not count
           std::cout << "| " << ds.label << " | " << obj << " | " << row.label << " (" << out.result.solver << ", "
                     << to_string(out.result.model.stability) << ") | " << k << " | " << fmt(median(t.total)) << " | "
-                    << fmt(worst(t.total)) << " | " << fmt(median(beside)) << " | " << fmt(median(t.em)) << " | "
-                    << fmt(median(t.seds)) << " | " << out.result.evaluations << " | " << fmt(pass * 1e-6) << " | "
-                    << fmt(fit * 1e-9) << " | " << fmt(rate) << " | " << fmt(100 * rate / peak, 2) << " % | " << fmt(vr)
-                    << " | " << status << " |\n"
+                    << fmt(worst(t.total)) << " | " << fmt(median(t.cpu)) << " | " << fmt(worst(t.cpu)) << " | "
+                    << fmt(median(beside.total)) << " | " << fmt(worst(beside.total)) << " | " << fmt(median(beside.cpu))
+                    << " | " << fmt(median(t.em)) << " | " << fmt(median(t.seds)) << " | " << out.result.evaluations << " | "
+                    << fmt(pass * 1e-6) << " | " << fmt(fit * 1e-9) << " | " << fmt(rate) << " | " << fmt(100 * rate / peak, 2)
+                    << " % | " << fmt(vr) << " | " << load << " | " << status << " |\n"
                     << std::flush;
         }
       }
@@ -441,6 +473,8 @@ int main(int argc, char** argv) {
     else if (a == "--no-training") c.training = false;
     else if (a == "--no-eval") c.eval = false;
     else if (a == "--no-load") c.load = false;
+    else if (a == "--no-baseline") c.baseline = false;
+    else if (a == "--no-real") c.real = false;
     else if (a == "--help" || a == "-h") usage("help");
     else usage(("unknown argument '" + a + "'").c_str());
   }
