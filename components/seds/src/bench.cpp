@@ -425,12 +425,23 @@ std::string header_text(const BenchReport& rep) {
     if (!r.solver.empty() && solvers.find(r.solver) == std::string::npos) solvers += (solvers.empty() ? "" : ", ") + r.solver;
   std::ostringstream h;
   h << "Dataset: " << to_string(o.dataset) << " (folder " << o.data_dir << "). Protocol: " << protocol_name(o.protocol) << " — "
-    << describe(o.protocol) << ". Training: objective " << to_string(t.seds.objective) << ", stability "
-    << to_string(t.seds.stability) << ", solver " << to_string(t.seds.solver)
+    << describe(o.protocol) << ". Training: objective " << to_string(t.seds.objective) << ", stability " << [&] {
+         if (t.stability_candidates.size() <= 1)
+           return std::string(to_string(t.stability_candidates.empty() ? t.seds.stability : t.stability_candidates.front()));
+         std::string m = "chosen among";
+         for (StabilityMode c : t.stability_candidates) m += std::string(" ") + to_string(c);
+         return m;
+       }() << ", solver " << to_string(t.seds.solver)
     << (solvers.empty() || solvers == to_string(t.seds.solver) ? "" : " (ran: " + solvers + ")") << ", K "
     << (t.k > 0 ? std::to_string(t.k)
                 : std::string("by ") + to_string(t.selection) + " in " + std::to_string(t.k_min) + ".." + std::to_string(t.k_max))
-    << ", max " << t.seds.max_iterations << " iterations, seed " << t.seed << ". Preprocessing: " << describe(t.preprocess)
+    << ", max " << t.seds.max_iterations << " iterations, cost tolerance " << t.seds.tolerance << ", fit on "
+    << (t.max_training_points > 0 ? "at most " + std::to_string(t.max_training_points) + " samples" : std::string("every sample"))
+    << ", EM tolerance " << t.em_tolerance << ", shaping: speed limit "
+    << (t.shaping.max_speed_factor > 0 ? num(t.shaping.max_speed_factor, 3) + "× v_ref" : std::string("none")) << ", speed floor "
+    << (t.shaping.min_rate_factor > 0 ? num(t.shaping.min_rate_factor, 3) + "/T_ref" : std::string("none")) << ", approach "
+    << (t.shaping.approach_rate_factor > 0 ? num(t.shaping.approach_rate_factor, 3) + "/T_ref" : std::string("none"))
+    << ", seed " << t.seed << ". Preprocessing: " << describe(t.preprocess)
     << "; test demos get the same preprocessing with the model's target.";
   return h.str();
 }

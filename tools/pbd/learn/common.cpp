@@ -212,6 +212,10 @@ std::string training_config(const ParsedArgs& a, seds::TrainConfig& c) {
     else throw UsageError("--criterion: '" + v + "' (vrmse or sea)");
   }
   if (a.has("--em-tol")) c.em_tolerance = one_number(a, "--em-tol", 0.0, 1.0);
+  if (a.has("--tolerance")) {
+    c.seds.tolerance = one_number(a, "--tolerance", 0.0, 1.0);
+    if (!(c.seds.tolerance > 0)) throw UsageError("--tolerance: must be > 0 (a relative change of the cost)");
+  }
   if (a.has("--k-tolerance")) c.selection_tolerance = one_number(a, "--k-tolerance", 0.0, 10.0);
   c.max_folds = static_cast<int>(a.get_int("--folds", c.max_folds, 2, 1000));
   c.threads = static_cast<int>(a.get_int("--threads", c.threads, 0, 1024));

@@ -18,7 +18,7 @@ namespace pbd::cli::learn {
 inline const std::set<std::string>& training_option_names() {
   static const std::set<std::string> s{"--solver",     "--objective", "--stability", "--k",        "--k-max",
                                        "--seed",       "--max-iter",  "--restarts",  "--time-limit",
-                                       "--select", "--criterion", "--k-tolerance", "--folds", "--threads", "--max-points", "--em-tol",
+                                       "--select", "--criterion", "--k-tolerance", "--folds", "--threads", "--max-points", "--em-tol", "--tolerance",
                                        // shaping of the trained model (pbd::seds::ShapingConfig)
                                        "--max-speed-factor", "--speed-onset-factor", "--min-rate-factor",
                                        "--rate-radius-factor", "--approach-rate-factor",
@@ -38,13 +38,14 @@ inline const char* training_usage() {
          "         [--stability constraint|parametrised|lyapunov|auto|MODE,MODE..] [--k N|auto] [--k-max N] [--seed N]\n"
          "         [--max-iter N] [--restarts N] [--time-limit S] [--max-points N] (fit on every n-th sample, at most N; 0 = all)\n"
          "         [--em-tol NATS] (EM stops when the mean log-likelihood per point changes less)\n"
+         "         [--tolerance REL] (the optimiser stops when the cost changes by less than REL relative; default 1e-6)\n"
          "  K selection (--k auto): [--select cv|bic] [--criterion vrmse|sea] [--k-tolerance FRACTION] [--folds N]\n"
          "         [--threads N] (candidates in parallel; 0 = all cores)\n"
          "  Shaping of the executed field (pbd::seds::ShapingConfig; stored in the model): [--max-speed-factor F]\n"
          "         [--speed-onset-factor F] (speed limit F × the demos' 99th-percentile speed, 0 = none) [--min-rate-factor F]\n"
-         "         [--rate-radius-factor F] (speed floor: rate F / the demos' median duration within F × their start\n"
+         "         [--rate-radius-factor F] (speed floor: rate F / the lower quartile of the demos' durations within F × their start\n"
          "         distance of the target, 0 = none) [--approach-rate-factor F] (distance to the target shrinks at\n"
-         "         least at rate F / the demos' median duration, 0 = none) [--no-shaping]\n"
+         "         least at rate F / that duration, 0 = none) [--no-shaping]\n"
          "  Preprocessing (pbd::seds::preprocess): [--velocity fd|sg|recorded] [--sg-window N] [--sg-order N] [--sg-smooth]\n"
          "         [--trim FRACTION] [--resample N[:time|:arclength]] [--resample-mode time|arclength] [--target x,y,..]\n"
          "         [--scale rms|max|none|VALUE] [--end-tolerance FRACTION] [--no-end-check] [--shift-to-target]\n"
