@@ -457,3 +457,38 @@ TEST(TrainMotion, SelectionAcrossStabilityModesAndOneDemoFallsBackToBic) {
   EXPECT_EQ(b.selection.candidates.size(), 2u);  // one mode only
   ASSERT_NE(b.result.status, TrainStatus::Failed) << b.result.message;
 }
+
+namespace {
+
+using namespace pbd::seds;
+
+// Item 3 of the learning-core issue, end to end: demos that end slowly (ẋ = A x with a slow axis, rate 0.3/s, 4 s
+// long) give a model that, as learned, leaves reproductions from the demos' starts up to ~9 % of the way short after twice
+// the duration (not all of them: the fitted rate is not exactly 0.3); the default shaping (speed floor) makes every one of them arrive within max(1 mm, 1 % of the path)
+// in 2 T, with the velocity error on the demos hardly changed.
+TEST(TrainMotion, DefaultShapingMakesEveryReproductionArriveWithinTwiceTheDuration) {
+  Eigen::Matrix2d A;
+  A << -0.3, 0.0, 0.0, -3.0;
+  Eigen::MatrixXd starts(2, 3);
+  starts << 100.0, 90.0, 110.0, 20.0, -25.0, 5.0;
+  DemoSet demos = make_linear_demos(A, starts, 201, 4.0);
+  demos.units = "mm";
+  TrainConfig c;
+  c.k = 1;
+  c.threads = 1;
+  TrainConfig raw = c;
+  raw.shaping.max_speed_factor = 0.0;
+  raw.shaping.min_rate_factor = 0.0;
+  const TrainOutcome shaped = train_motion(demos, c), learned = train_motion(demos, raw);
+  ASSERT_NE(shaped.result.status, TrainStatus::Failed) << shaped.result.message;
+  ASSERT_NE(learned.result.status, TrainStatus::Failed) << learned.result.message;
+  const MetricsReport with = evaluate(shaped.result.model, shaped.prepared),
+                      without = evaluate(learned.result.model, learned.prepared);
+  EXPECT_LT(without.reached, 3) << "the learned field alone should leave some short (worst t/T " << without.mean.reach_ratio
+                                << ")";
+  EXPECT_EQ(with.reached, 3) << "worst t/T " << with.mean.reach_ratio;
+  EXPECT_LE(with.mean.reach_ratio, 2.0);
+  EXPECT_LT(with.mean.vrmse, 1.5 * without.mean.vrmse + 1.0);  // mm/s; the demos move at up to ~30 mm/s
+}
+
+}  // namespace
