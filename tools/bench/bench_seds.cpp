@@ -22,6 +22,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -46,6 +47,7 @@ struct Config {
   int reps = 5;
   std::vector<int> ks = {6};
   std::vector<int> ks3 = {8};
+  std::vector<int> seeds3 = {12};    // data seeds of the synthetic 3-D motion (one row set per seed)
   std::vector<std::string> solvers;  // extra rows besides the defaults and the previous defaults
   bool load = true;
   bool baseline = true;   // the previous-defaults rows
@@ -62,11 +64,12 @@ struct Config {
   std::cerr << "pbd_bench_seds: " << msg << "\n"
             << "usage: pbd_bench_seds [--data DIR] [--reps N] [--k 6] [--k3 8] [--solvers ipopt,nlopt:slsqp,...|all]\n"
                "                      [--objectives likelihood,mse] [--max-iter N] [--batches N] [--calls N]\n"
-               "                      [--no-training] [--no-eval] [--no-load] [--no-baseline] [--no-real]\n"
+               "                      [--no-training] [--no-eval] [--no-load] [--no-baseline] [--no-real] [--seeds3 12,13,..]\n"
                "  Rows: the defaults, the previous defaults (baseline) and one row per --solvers entry; nlopt:lbfgs and\n"
                "  nlopt:bobyqa run the parametrised (stable by construction) model, the others the SEDS constraint.\n"
                "  --no-load skips the runs beside two busy training threads; --no-baseline the previous-defaults rows;\n"
-               "  --no-real the LAIR and HelloWorld motions (only the synthetic 2-D S and angle and 3-D S motions).\n";
+               "  --no-real the LAIR and HelloWorld motions (only the synthetic 2-D S and angle and 3-D S motions);\n"
+               "  --seeds3 times the 3-D motion generated with each of these data seeds (default 12).\n";
   std::exit(2);
 }
 
@@ -145,7 +148,7 @@ std::vector<Dataset> datasets(const Config& c) {
     d.name = "synthetic " + to_string(shape);
     out.push_back({d.name + " 2-D 7×1000 (mm)", d, thousand_points(), c.ks});
   }
-  {
+  for (int seed : c.seeds3) {
     SyntheticOptions o;
     o.shape = SyntheticShape::SShape;
     o.dim = 3;
@@ -154,10 +157,11 @@ std::vector<Dataset> datasets(const Config& c) {
     o.units_scale = 100.0;
     o.units = "mm";
     o.noise_std = 0.2;
-    o.seed = 12;
+    o.seed = static_cast<std::uint64_t>(seed);
     DemoSet d = make_synthetic_demos(o);
     d.name = "synthetic sshape 3-D";
-    out.push_back({d.name + " 9×1000 (mm)", d, thousand_points(), c.ks3});
+    out.push_back({d.name + " 9×1000 (mm)" + (c.seeds3.size() > 1 ? ", seed " + std::to_string(seed) : std::string()), d,
+                   thousand_points(), c.ks3});
   }
   struct Real {
     const char* folder;
@@ -293,7 +297,8 @@ void bench_training(const Config& c) {
                "motion non-stop (on a 2-core machine: every core busy). load: the 1-minute load average when the row started "
                "(this program's threads included). Flops: one cost+gradient pass (SedsProblem::flops_per_evaluation: "
                "multiply-adds 2, exp/log 20) and the whole fit (SEDS evaluations × pass + EM iterations × its two passes; "
-               "k-means and the solver's own work not counted); rate = fit flops / median CPU time. Machine peak measured in "
+               "k-means and the solver's own work not counted); pass CPU: one cost+gradient pass at the fitted point (median of "
+               "7 × 100); rate = fit flops / median CPU time. Machine peak measured in "
                "this run: dense GEMM 384³, one thread, best of 7 per CPU second: "
             << fmt(peak) << " GFLOP/s. Load average at the start: " << load_average()
             << ". Baseline in the same run: the previous defaults (NLopt SLSQP with the "
@@ -303,8 +308,8 @@ void bench_training(const Config& c) {
   const std::vector<Dataset> sets = datasets(c);
   std::cout << "| data | objective | configuration (solver, stability) | K | total median [s] | worst [s] | CPU median [s] | "
                "CPU worst [s] | beside 2: median [s] | worst [s] | CPU median [s] | EM [s] | SEDS [s] | evaluations | "
-               "pass [MFLOP] | fit [GFLOP] | rate [GFLOP/s] | of peak | train Vrmse | load | status |\n"
-               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+               "pass [MFLOP] | pass CPU [µs] | fit [GFLOP] | rate [GFLOP/s] | of peak | train Vrmse | load | status |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& ds : sets) {
     for (const auto& obj : c.objectives) {
       const Objective o = obj == "mse" ? Objective::Mse : Objective::Likelihood;
@@ -318,11 +323,23 @@ void bench_training(const Config& c) {
           Timing beside;
           if (c.load && t.error.empty()) beside_two_busy_threads(ds, tc, [&] { beside = time_fits(ds, tc, c.reps); });
           const TrainOutcome& out = t.first;
-          double pass = NAN, fit = NAN, vr = NAN;
+          double pass = NAN, fit = NAN, vr = NAN, pass_us = NAN;
           std::string status = t.error.empty() ? to_string(out.result.status) : "error: " + t.error;
           if (t.error.empty()) {
             const SedsProblem p(out.training, o, out.result.model.stability, k);
             pass = p.flops_per_evaluation(true);
+            {  // CPU time of one cost+gradient pass at the fitted point, median of 7 × 100 passes
+              SedsProblem q(out.training, o, out.result.model.stability, k);
+              const Eigen::VectorXd th = q.pack(out.result.joint, out.result.model.P);
+              Eigen::VectorXd g;
+              std::vector<double> us;
+              for (int r = 0; r < 7; ++r) {
+                const double c0 = thread_cpu_s();
+                for (int i = 0; i < 100; ++i) g_sink = g_sink + q.evaluate(th, &g);
+                us.push_back((thread_cpu_s() - c0) / 100 * 1e6);
+              }
+              pass_us = median(us);
+            }
             const double N = out.training.size(), D = 2.0 * out.training.dim(), nf = 1 + D + D * (D + 1) / 2;
             const double em_iter = 4.0 * k * nf * N + 21.0 * k * N + 20.0 * N;  // E-step and M-step passes
             fit = out.result.evaluations * pass + out.em_iterations * em_iter;
@@ -334,7 +351,7 @@ void bench_training(const Config& c) {
                     << fmt(worst(t.total)) << " | " << fmt(median(t.cpu)) << " | " << fmt(worst(t.cpu)) << " | "
                     << fmt(median(beside.total)) << " | " << fmt(worst(beside.total)) << " | " << fmt(median(beside.cpu))
                     << " | " << fmt(median(t.em)) << " | " << fmt(median(t.seds)) << " | " << out.result.evaluations << " | "
-                    << fmt(pass * 1e-6) << " | " << fmt(fit * 1e-9) << " | " << fmt(rate) << " | " << fmt(100 * rate / peak, 2)
+                    << fmt(pass * 1e-6) << " | " << fmt(pass_us) << " | " << fmt(fit * 1e-9) << " | " << fmt(rate) << " | " << fmt(100 * rate / peak, 2)
                     << " % | " << fmt(vr) << " | " << load << " | " << status << " |\n"
                     << std::flush;
         }
@@ -475,6 +492,11 @@ int main(int argc, char** argv) {
     else if (a == "--no-load") c.load = false;
     else if (a == "--no-baseline") c.baseline = false;
     else if (a == "--no-real") c.real = false;
+    else if (a == "--seeds3") {
+      c.seeds3.clear();
+      for (const auto& v : split(value())) c.seeds3.push_back(std::atoi(v.c_str()));
+      if (c.seeds3.empty()) usage("--seeds3: no seed given");
+    }
     else if (a == "--help" || a == "-h") usage("help");
     else usage(("unknown argument '" + a + "'").c_str());
   }
