@@ -1,6 +1,6 @@
-// pbd::seds — the reusable part of `pbd train` and `pbd bench`: train one motion end to end
-// (preprocess.hpp → K by BIC or fixed → EM → SEDS), model files of a run (model_io.hpp), metrics tables
-// (metrics.hpp: evaluate), and a stated protocol over a folder of motions with Markdown/CSV tables.
+// pbd::seds — the reusable part of `pbd train` and `pbd bench`: train one motion end to end (preprocess.hpp → K
+// fixed or chosen by cross-validation over demos, or BIC → EM → SEDS → shaping), model files of a run
+// (model_io.hpp), metrics tables (metrics.hpp: evaluate), and a stated protocol over a folder of motions with Markdown/CSV tables.
 // Nothing here re-implements preprocessing, metrics or file formats: it only composes the core.
 //
 // Protocols: "all" trains on every demo and evaluates on the same demos; "split:N/M" trains on the first N
@@ -45,7 +45,9 @@ struct ShapingConfig {
   double rate_radius_factor = 0.2;   ///< rate_radius = factor × r_ref; > 0 when min_rate_factor > 0
   double approach_rate_factor = 0.0; ///< approach_rate = factor / T_ref [1/s]; 0 = no approach term (measured: 1 raised
                                      ///< HelloWorld test Vrmse 6 % and SEA 8 % with no arrival gained; ≥ 2.3 guarantees
-                                     ///< 1 % of the start distance in 2 T_ref from anywhere the speed limit allows)
+                                     ///< 1 % of the start distance in 2 T_ref from anywhere the speed limit allows; 2.3:
+                                     ///< LAIR split 4/2 22 of 22 test reproductions arrive instead of 20, at +36 % test
+                                     ///< Vrmse, +11 % SEA; HelloWorld +17 % / +19 %: docs/results_datasets.md)
 };
 
 /// The shaping `train_motion` gives a model trained on `prepared` (prepare_demos output, original units) with

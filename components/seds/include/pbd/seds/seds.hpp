@@ -25,11 +25,16 @@
 //
 // Cost+gradient pass: for d = 2 and 3 one fused pass over the points with fixed-size inner loops (logits, softmax,
 // moments; for MSE also A_k x, the error and Σ h e xᵀ), for other d two GEMMs over precomputed data features; then
-// the per-component chain rule. Arithmetic per pass: flops_per_evaluation(); instruction counts and the end-to-end
-// figures (callgrind, before/after) are in docs/benchmarks.md.
-// Defaults, measured on HelloWorld (split 4/3, K by cross-validation; docs/benchmarks.md "Defaults by measurement"):
-// likelihood, Parametrised, Solver::Auto = NLopt L-BFGS — the lowest held-out SEA with held-out Vrmse as good as any
-// constrained SLSQP variant, and 3–15× faster (no dense O(n³) work per iteration). Known weakness of L-BFGS on the
+// the per-component chain rule. The fused passes skip a component at a point where its log-weight is more than 40
+// below the point's largest (weight < e⁻⁴⁰: below the rounding of the sum), which made a pass 2.4× cheaper
+// (2-D K = 6 ≈ 0.1 ms, 3-D K = 8 ≈ 0.17 ms for ~1800 points). Arithmetic per pass: flops_per_evaluation() (every
+// component at every point: an upper bound). End-to-end figures (CPU and wall, load stated): docs/benchmarks.md.
+// Defaults, measured on HelloWorld (split 4/3, K by cross-validation; docs/results_datasets.md table 1, summarised
+// in docs/benchmarks.md "Defaults by measurement"): likelihood, Parametrised, Solver::Auto = NLopt L-BFGS — the
+// lowest mean held-out SEA of the six cost × mode pairs (44.1 cm² vs 44.7–53.1), 4× faster than the SLSQP modes
+// (no dense O(n³) work per iteration); its held-out Vrmse is the highest of them (1.34 cm/s vs 1.09–1.28: MSE with
+// Parametrised is the best on Vrmse, `objective = Mse`). Against the previous defaults (constraint, SLSQP, K by
+// BIC, all samples, no shaping), re-run: test Vrmse −38 %, SEA −38 % on HelloWorld. Known weakness of L-BFGS on the
 // parametrised MSE problem: on a system with a strong local swirl it stopped at J 3.2e-3 where SLSQP on the same
 // parametrisation reached 5.5e-6 (tests: SedsTrain.LearnsAKnownNonlinearSystem...; the constraint mode is used there).
 // A run that ends at an unstable point gets its A_k clamped (project_feasible); that point competes with the best
@@ -208,7 +213,8 @@ public:
   double evaluate(const Eigen::VectorXd& theta, Eigen::VectorXd* grad = nullptr);
   /// Arithmetic of one evaluate() (the flop count benchmarks compare with the machine's peak): multiply-adds count 2,
   /// exp and log 20 each; the per-point passes plus the per-component work (factorisations, chain rule), no memory
-  /// traffic. With gradient = false only the cost.
+  /// traffic. With gradient = false only the cost. Counts every component at every point: the fused passes (d = 2, 3)
+  /// skip negligible weights, so this is an upper bound of what they execute.
   double flops_per_evaluation(bool gradient = true) const;
   /// c(θ) ≤ 0 (num_constraints() values); if jac != nullptr it receives the m×n Jacobian. Nothing for Parametrised.
   void constraints(const Eigen::VectorXd& theta, Eigen::VectorXd& c, Eigen::MatrixXd* jac = nullptr) const;
