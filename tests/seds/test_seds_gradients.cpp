@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -300,22 +301,26 @@ TEST(SedsProblem, SeparatedComponentsCostMatchesTheMixtureAndGradientDifferences
   for (int d : {2, 3}) {
     std::mt19937_64 rng(40 + d);
     std::normal_distribution<double> N01;
-    const int K = 3, per = 50;
+    const int K = 3, per = 50, bridge = 40;  // per cluster: points around its centre, points on the way to the next
     Eigen::MatrixXd centres = Eigen::MatrixXd::Zero(d, K);
     centres(0, 0) = 2.0;
     centres(1, 1) = 2.0;
     centres(0, 2) = -2.0;
     TrainingSet ts;
-    ts.x.resize(d, K * per);
-    ts.xd.resize(d, K * per);
+    const int T = K * (per + bridge);
+    ts.x.resize(d, T);
+    ts.xd.resize(d, T);
     for (int k = 0; k < K; ++k)
-      for (int j = 0; j < per; ++j) {
-        const int t = k * per + j;
-        for (int i = 0; i < d; ++i) ts.x(i, t) = centres(i, k) + 0.08 * N01(rng);
+      for (int j = 0; j < per + bridge; ++j) {
+        const int t = k * (per + bridge) + j;
+        // on the bridge the other component's weight runs through every size, from ~1 to far below e⁻⁴⁰
+        const double u = j < per ? 0.0 : (j - per + 0.5) / bridge;
+        ts.x.col(t) = (1 - u) * centres.col(k) + u * centres.col((k + 1) % K);
+        for (int i = 0; i < d; ++i) ts.x(i, t) += 0.08 * N01(rng);
         ts.xd.col(t) = -0.7 * ts.x.col(t);
         for (int i = 0; i < d; ++i) ts.xd(i, t) += 0.05 * N01(rng);
       }
-    ts.lengths = {K * per};
+    ts.lengths = {T};
     ts.target = Eigen::VectorXd::Zero(d);
     Gmm g;
     g.priors = Eigen::VectorXd::Constant(K, 1.0 / K);
@@ -338,7 +343,18 @@ TEST(SedsProblem, SeparatedComponentsCostMatchesTheMixtureAndGradientDifferences
         for (int i = 0; i < th.size(); ++i) th[i] += 0.02 * N01(rng);
         // The case under test: some point's weight for some component is below e⁻⁴⁰ of its largest.
         const Gmm joint = p.to_joint(th);
-        ASSERT_LT(responsibilities(joint, Z).minCoeff(), 1e-30) << "d " << d;
+        const Eigen::MatrixXd R = responsibilities(joint, Z);
+        ASSERT_LT(R.minCoeff(), 1e-30) << "d " << d;
+        // ... and some point's second weight lies between e⁻⁴⁰ and 1e-3 of its largest (what a cut that were too
+        // coarse would drop)
+        int between = 0;
+        for (int t = 0; t < R.cols(); ++t) {
+          Eigen::VectorXd r = R.col(t);
+          std::sort(r.data(), r.data() + r.size());
+          const double ratio = r[r.size() - 2] / r[r.size() - 1];
+          between += ratio > 1e-17 && ratio < 1e-3;
+        }
+        ASSERT_GT(between, 0) << "d " << d;
         Eigen::VectorXd grad;
         const double J = p.evaluate(th, &grad);
         double ref = 0.0;
