@@ -1,7 +1,8 @@
-// pbd — live inspection of a DDS domain: topics from discovery, type-agnostic echo (raw bytes under the
-// remote type name), component heartbeats on system/status.
+// pbd — live inspection of a DDS domain: topics from discovery, type-agnostic echo (both on pbd::raw, the
+// raw topics and discovery API), component heartbeats on system/status.
 #include <pbd/composition_loader.hpp>
 #include <pbd/inspect.hpp>
+#include <pbd/raw.hpp>
 #include <pbd/runtime.hpp>
 
 #include <pbd/msg/System.h>
@@ -62,128 +63,7 @@ Target composition_target(const std::string& file, const std::string& machine) {
 
 namespace {
 
-/// What discovery has told us so far (filled on Fast DDS threads, read by the caller).
-class Discovery : public fdds::DomainParticipantListener {
-public:
-  struct Endpoint {
-    std::string topic, type;   // names
-    bool writer = false;       // writer or reader
-    bool keyed = false;        // WITH_KEY
-    bool reliable = false;     // writer's reliability
-    bool transient_local = false;   // writer's durability (or stronger)
-  };
-
-  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
-    const bool gone = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
-    Endpoint e;
-    e.topic = info.info.topicName().to_string();
-    e.type = info.info.typeName().to_string();
-    e.writer = true;
-    e.keyed = info.info.topicKind() == rtps::WITH_KEY;
-    e.reliable = info.info.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
-    e.transient_local = info.info.m_qos.m_durability.kind != fdds::VOLATILE_DURABILITY_QOS;
-    update(info.info.guid(), e, gone);
-  }
-  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
-    const bool gone = info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER;
-    Endpoint e;
-    e.topic = info.info.topicName().to_string();
-    e.type = info.info.typeName().to_string();
-    e.writer = false;
-    e.keyed = info.info.topicKind() == rtps::WITH_KEY;
-    update(info.info.guid(), e, gone);
-  }
-
-  std::map<rtps::GUID_t, Endpoint> snapshot() const {
-    std::lock_guard<std::mutex> l(mutex_);
-    return endpoints_;
-  }
-  /// Waits until a writer of `topic` is known (or the deadline); returns it.
-  bool wait_writer(const std::string& topic, std::chrono::steady_clock::time_point deadline, bool forever,
-                   const std::atomic<bool>& stop, Endpoint& out) {
-    std::unique_lock<std::mutex> l(mutex_);
-    for (;;) {
-      for (const auto& [g, e] : endpoints_) {
-        if (e.writer && e.topic == topic) {
-          out = e;
-          return true;
-        }
-      }
-      if (stop || (!forever && std::chrono::steady_clock::now() >= deadline)) return false;
-      cv_.wait_for(l, std::chrono::milliseconds(100));
-    }
-  }
-  rtps::GuidPrefix_t own_prefix;   ///< our participant's endpoints are not reported
-
-private:
-  void update(const rtps::GUID_t& g, const Endpoint& e, bool gone) {
-    if (g.guidPrefix == own_prefix) return;
-    std::lock_guard<std::mutex> l(mutex_);
-    if (gone) endpoints_.erase(g);
-    else endpoints_[g] = e;
-    cv_.notify_all();
-  }
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  std::map<rtps::GUID_t, Endpoint> endpoints_;
-};
-
-/// A participant on the target's domain with the discovery listener (deleted with everything it made).
-class Session {
-public:
-  Session(const Target& t, const std::string& name) {
-    const auto qos = make_participant_qos(t.composition, t.machine, name, /*introspection=*/true);
-    p_ = fdds::DomainParticipantFactory::get_instance()->create_participant(t.composition.dds.domain, qos, &disc_,
-                                                                          fdds::StatusMask::none());
-    if (!p_) throw ConfigError("cannot join DDS " + t.describe() + " (Fast DDS refused the participant)");
-    disc_.own_prefix = p_->guid().guidPrefix;
-  }
-  ~Session() {
-    p_->set_listener(nullptr);
-    p_->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(p_);
-  }
-  Session(const Session&) = delete;
-  Session& operator=(const Session&) = delete;
-  fdds::DomainParticipant* p() { return p_; }
-  Discovery& discovery() { return disc_; }
-
-private:
-  Discovery disc_;
-  fdds::DomainParticipant* p_ = nullptr;
-};
-
-/// A sample as the serialized payload, encapsulation header included (what pbd::idl::decode takes).
 using RawSample = std::vector<uint8_t>;
-
-/// A TopicDataType that knows no layout: registered under the remote type name, it copies the bytes.
-class RawType : public fdds::TopicDataType {
-public:
-  RawType(const std::string& name, bool keyed) {
-    setName(name.c_str());
-    m_typeSize = 4096;              // initial payload size; bigger samples grow the buffer
-    m_isGetKeyDefined = keyed;      // the topic kind must match the writer's
-    auto_fill_type_object(false);   // match on the type name only
-    auto_fill_type_information(false);
-  }
-  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
-    const auto& v = *static_cast<RawSample*>(data);
-    if (payload->max_size < v.size()) payload->reserve(static_cast<uint32_t>(v.size()));
-    std::copy(v.begin(), v.end(), payload->data);
-    payload->length = static_cast<uint32_t>(v.size());
-    return true;
-  }
-  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
-    static_cast<RawSample*>(data)->assign(payload->data, payload->data + payload->length);
-    return true;
-  }
-  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] { return static_cast<uint32_t>(static_cast<RawSample*>(data)->size()); };
-  }
-  void* createData() override { return new RawSample(); }
-  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
-  bool getKey(void*, rtps::InstanceHandle_t*, bool) override { return false; }   // key hash comes inline
-};
 
 std::string hex(const RawSample& b, size_t max = 256) {
   std::ostringstream o;
@@ -216,10 +96,10 @@ void sleep_s(double s, const std::atomic<bool>* stop = nullptr) {
 }  // namespace
 
 std::vector<SeenTopic> discover_topics(const Target& target, double wait_s) {
-  Session s(target, "pbd-topics");
+  raw::Domain d(target.composition, target.machine, "pbd-topics");
   sleep_s(wait_s);
   std::map<std::string, SeenTopic> topics;
-  for (const auto& [g, e] : s.discovery().snapshot()) {
+  for (const auto& e : d.endpoints()) {
     SeenTopic& t = topics[e.topic];
     t.name = e.topic;
     if (std::find(t.types.begin(), t.types.end(), e.type) == t.types.end()) t.types.push_back(e.type);
@@ -232,68 +112,57 @@ std::vector<SeenTopic> discover_topics(const Target& target, double wait_s) {
 }
 
 int echo(const Target& target, const EchoOptions& o, std::ostream& out, const std::atomic<bool>& stop) {
-  Session s(target, "pbd-echo");
-  const auto start = std::chrono::steady_clock::now();
-  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.wait_s));
-  Discovery::Endpoint w;
-  if (!s.discovery().wait_writer(o.topic, deadline, o.wait_s <= 0, stop, w)) {
+  std::unique_ptr<raw::Domain> d;
+  try {
+    d = std::make_unique<raw::Domain>(target.composition, target.machine, "pbd-echo");
+  } catch (const ConfigError& e) {
+    std::cerr << "pbd echo: " << e.what() << "\n";
+    return 1;
+  }
+  const auto timeout = o.wait_s > 0 ? std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(o.wait_s))
+                                    : std::chrono::nanoseconds(-1);
+  const auto w = d->wait_writer(o.topic, timeout, &stop);
+  if (!w) {
     if (stop) return 0;
     std::cerr << "pbd echo: no writer of topic `" << o.topic << "` on " << target.describe() << " within " << o.wait_s
               << " s\n";
     return 1;
   }
-  // Registration and reader creation here, on the caller's thread, not in the discovery callback.
-  fdds::TypeSupport type(new RawType(w.type, w.keyed));
-  if (type.register_type(s.p()) != ReturnCode_t::RETCODE_OK) {
-    std::cerr << "pbd echo: cannot register type `" << w.type << "`\n";
+  std::unique_ptr<raw::Reader> reader;
+  try {
+    reader = d->reader(*w);
+  } catch (const ConfigError& e) {
+    std::cerr << "pbd echo: " << e.what() << "\n";
     return 1;
   }
-  fdds::Topic* topic = s.p()->create_topic(o.topic, w.type, fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* sub = topic ? s.p()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
-  if (!sub) {
-    std::cerr << "pbd echo: cannot create topic `" << o.topic << "` of type `" << w.type << "`\n";
-    return 1;
-  }
-  fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
-  rq.reliability().kind = w.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
-  rq.durability().kind = w.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-  rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  rq.history().depth = 100;
-  if (w.keyed) rq.expects_inline_qos(true);   // the Debian build aborts on keyed raw readers otherwise
-  fdds::DataReader* reader = sub->create_datareader(topic, rq);
-  if (!reader) {
-    std::cerr << "pbd echo: cannot create a reader of `" << o.topic << "`\n";
-    return 1;
-  }
-  out << "# topic " << o.topic << " [" << w.type << "]" << (w.keyed ? " keyed" : "") << ", "
-      << (w.reliable ? "reliable" : "best-effort") << (w.transient_local ? " transient-local" : " volatile") << "\n"
+  out << "# topic " << o.topic << " [" << w->type << "]" << (w->keyed ? " keyed" : "") << ", " << w->qos.describe()
+      << "\n"
       << std::flush;
   if (!o.decoder) out << "# no IDL decoder in this build: raw CDR bytes shown\n";
   int64_t n = 0;
-  RawSample sample;
-  fdds::SampleInfo info;
+  raw::Sample sample;
   auto last = std::chrono::steady_clock::now();
   while (!stop && (o.count <= 0 || n < o.count)) {
-    if (reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 200000000))) {
-      while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data) continue;
+    if (reader->wait(std::chrono::milliseconds(200))) {
+      while (reader->take(sample)) {
+        if (sample.kind != raw::Sample::Kind::Data) continue;
         last = std::chrono::steady_clock::now();
         ++n;
-        out << "--- " << o.topic << " #" << n << " (" << sample.size() << " bytes, source time "
-            << info.source_timestamp.seconds() << "." << std::setw(9) << std::setfill('0')
-            << info.source_timestamp.nanosec() << std::setfill(' ') << ")\n";
+        out << "--- " << o.topic << " #" << n << " (" << sample.cdr.size() << " bytes, source time "
+            << sample.source_time_ns / 1'000'000'000 << "." << std::setw(9) << std::setfill('0')
+            << sample.source_time_ns % 1'000'000'000 << std::setfill(' ') << ")\n";
         std::string text;
         if (o.decoder) {
           try {
-            text = o.decoder(w.type, sample);
+            text = o.decoder(w->type, sample.cdr);
           } catch (const std::exception& e) {
-            text = std::string("# cannot decode: ") + e.what() + "\n  " + hex(sample);
+            text = std::string("# cannot decode: ") + e.what() + "\n  " + hex(sample.cdr);
           }
         } else {
-          text = "  " + hex(sample);
+          text = "  " + hex(sample.cdr);
         }
         out << text << (text.empty() || text.back() != '\n' ? "\n" : "") << std::flush;
-        if (o.hex && o.decoder) out << "# bytes:\n  " << hex(sample, SIZE_MAX) << "\n";
+        if (o.hex && o.decoder) out << "# bytes:\n  " << hex(sample.cdr, SIZE_MAX) << "\n";
         if (o.count > 0 && n >= o.count) break;
       }
     }
@@ -306,11 +175,12 @@ int echo(const Target& target, const EchoOptions& o, std::ostream& out, const st
 }
 
 std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
-  Session s(target, "pbd-status");
+  raw::Domain d(target.composition, target.machine, "pbd-status");
+  fdds::DomainParticipant* p = d.participant();
   fdds::TypeSupport type(new pbd::msg::ComponentStatusPubSubType());
-  type.register_type(s.p());
-  fdds::Topic* topic = s.p()->create_topic(status_topic(), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* sub = topic ? s.p()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
+  type.register_type(p);
+  fdds::Topic* topic = p->create_topic(status_topic(), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* sub = topic ? p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
   if (!sub) throw ConfigError(std::string("cannot create topic ") + status_topic());
   fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
   const QosSpec q = status_qos();
