@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <set>
@@ -157,6 +158,7 @@ private:
   Registry& reg_;
   bool load_plugins_;
   std::set<std::string> qos_profiles_;   // profile names found in the QoS file
+  size_t c_index_ = 0;                   // index (in Composition::processes) of the process being read
   bool have_qos_file_ = false;
 
   SourceRef ref(const YAML::Node& n, const std::string& key) const {
@@ -337,6 +339,13 @@ private:
   bool check_param_number(const YAML::Node& v, const std::string& key, const ParamInfo& info, double x);
   bool check_param_choice(const YAML::Node& v, const std::string& key, const ParamInfo& info, const std::string& s);
   void check_topics(const Composition& c, const std::map<std::string, SourceRef>& port_refs);
+  void read_command(const Entry& e, const std::string& key, ProcessSpec& p);
+  void read_env(const Entry& e, const std::string& key, ProcessSpec& p);
+  void read_depends_on(const Entry& e, const std::string& key, ProcessSpec& p);
+  void read_ready(const Entry& e, const std::string& key, ReadySpec& r);
+  void check_dependencies(const Composition& c);
+  /// Where each depends_on entry was written, by process index: (dependency, ref).
+  std::vector<std::vector<std::pair<std::string, SourceRef>>> deps_by_index_;
 };
 
 void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML::Node>& later) {
@@ -795,8 +804,9 @@ void Loader::read_component(const YAML::Node& n, const std::string& key, Compone
 void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
                           std::map<std::string, SourceRef>& component_names,
                           std::map<std::string, SourceRef>& process_names, std::map<std::string, SourceRef>& port_refs) {
-  static const std::vector<std::string> allowed{"name", "machine", "restart", "on_component_error", "recovery",
-                                                "clock", "realtime", "components"};
+  static const std::vector<std::string> allowed{"name",     "machine",  "restart", "on_component_error", "recovery",
+                                                "clock",    "realtime", "components", "command", "env",
+                                                "cwd",      "depends_on", "ready"};
   const std::string key = "processes[" + std::to_string(index) + "]";
   ProcessSpec p;
   p.where = ref(n, key);
@@ -806,6 +816,8 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
   }
   const Entry* comps = nullptr;
   const Entry* machine = nullptr;
+  const Entry* command = nullptr;
+  std::vector<const Entry*> pbd_only;   // keys that only a pbd (components) process may have
   const auto fields = entries(n, n, key, &allowed);
   for (const auto& f : fields) {
     const std::string k = key + "." + f.key;
@@ -840,6 +852,40 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
       read_realtime(f, k, p.realtime);
     } else if (f.key == "components") {
       comps = &f;
+    } else if (f.key == "command") {
+      command = &f;
+      read_command(f, k, p);
+    } else if (f.key == "env") {
+      read_env(f, k, p);
+    } else if (f.key == "cwd") {
+      std::string d;
+      if (get_string(f, k, d)) {
+        p.cwd = resolve(d);
+        std::error_code ec;
+        if (!fs::is_directory(p.cwd, ec)) error(at(f), k, "working directory `" + d + "` does not exist (looked for " + p.cwd + ")");
+      }
+    } else if (f.key == "depends_on") {
+      read_depends_on(f, k, p);
+    } else if (f.key == "ready") {
+      read_ready(f, k, p.ready);
+    }
+    if (f.key == "on_component_error" || f.key == "recovery" || f.key == "clock") pbd_only.push_back(&f);
+  }
+  if (command) {
+    for (const Entry* f : pbd_only) {
+      error(f->key_node, key + "." + f->key, "`" + f->key + "` applies to processes of components, not to a `command` process");
+    }
+    if (comps) error(comps->key_node, key + ".components", "a process has either `components` or a `command`, not both");
+  } else {
+    static const char* command_only[] = {"env", "cwd"};
+    for (const auto& f : fields) {
+      for (const char* c_only : command_only) {
+        if (f.key == c_only) error(f.key_node, key + "." + f.key, "`" + f.key + "` applies to a `command` process only");
+      }
+      if (f.key == "ready" && (!p.ready.topic.empty() || p.ready.tcp_port > 0)) {
+        error(f.key_node, key + ".ready", "`ready: { tcp | topic }` applies to a `command` process; a process of components "
+                                          "is ready when its components are configured (only `timeout_s` may be given)");
+      }
     }
   }
   if (p.name.empty()) {
@@ -856,8 +902,11 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
   } else if (!p.machine.empty() && !c.machine(p.machine)) {
     error(at(*machine), key + ".machine", "unknown machine `" + p.machine + "`; machines: " + join(machine_names));
   }
-  if (!comps || !comps->value.IsSequence() || comps->value.size() == 0) {
-    error(comps ? at(*comps) : n, key + ".components", "expected a non-empty list of components");
+  if (command) {
+    // an external program: no components
+  } else if (!comps || !comps->value.IsSequence() || comps->value.size() == 0) {
+    error(comps ? at(*comps) : n, key + ".components",
+          "expected a non-empty list of components (or a `command: [program, args...]`)");
   } else {
     for (size_t j = 0; j < comps->value.size(); ++j) {
       const std::string ck = key + ".components[" + std::to_string(j) + "]";
@@ -874,6 +923,144 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
     }
   }
   c.processes.push_back(std::move(p));
+}
+
+void Loader::read_command(const Entry& e, const std::string& key, ProcessSpec& p) {
+  if (!e.value.IsSequence() || e.value.size() == 0) {
+    error(at(e), key, "expected a non-empty list [program, arg, ...], got " + kind_of(e.value));
+    return;
+  }
+  for (size_t i = 0; i < e.value.size(); ++i) {
+    const YAML::Node& a = e.value[i];
+    const std::string k = key + "[" + std::to_string(i) + "]";
+    if (!a.IsScalar()) {
+      error(a, k, "expected a string (one argument), got " + kind_of(a));
+      continue;
+    }
+    p.command.push_back(a.Scalar());
+  }
+  if (!p.command.empty() && p.command.front().empty()) error(e.value[0], key + "[0]", "the program name is empty");
+}
+
+void Loader::read_env(const Entry& e, const std::string& key, ProcessSpec& p) {
+  for (const auto& v : entries(e.value, e.key_node, key, nullptr)) {
+    const std::string k = key + "." + v.key;
+    bool ok = !v.key.empty() && !std::isdigit(static_cast<unsigned char>(v.key[0]));
+    for (char ch : v.key) ok = ok && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_');
+    if (!ok) {
+      error(v.key_node, k, "environment variable name `" + v.key + "` may contain only letters, digits and '_' (not first)");
+      continue;
+    }
+    if (!v.value.IsScalar()) {
+      error(at(v), k, "expected a string value, got " + kind_of(v.value));
+      continue;
+    }
+    p.env[v.key] = v.value.Scalar();
+  }
+}
+
+void Loader::read_depends_on(const Entry& e, const std::string& key, ProcessSpec& p) {
+  if (!e.value.IsSequence()) {
+    error(at(e), key, "expected a list of process names, got " + kind_of(e.value));
+    return;
+  }
+  if (deps_by_index_.size() <= c_index_) deps_by_index_.resize(c_index_ + 1);
+  for (size_t i = 0; i < e.value.size(); ++i) {
+    const YAML::Node& d = e.value[i];
+    const std::string k = key + "[" + std::to_string(i) + "]";
+    if (!d.IsScalar()) {
+      error(d, k, "expected a process name, got " + kind_of(d));
+      continue;
+    }
+    if (std::find(p.depends_on.begin(), p.depends_on.end(), d.Scalar()) != p.depends_on.end()) {
+      error(d, k, "`" + d.Scalar() + "` is listed twice");
+      continue;
+    }
+    p.depends_on.push_back(d.Scalar());
+    deps_by_index_[c_index_].emplace_back(d.Scalar(), ref(d, k));
+  }
+}
+
+void Loader::read_ready(const Entry& e, const std::string& key, ReadySpec& r) {
+  static const std::vector<std::string> allowed{"tcp", "topic", "timeout_s"};
+  const YAML::Node* tcp = nullptr;
+  for (const auto& f : entries(e.value, e.key_node, key, &allowed)) {
+    const std::string k = key + "." + f.key;
+    if (f.key == "tcp") {
+      std::string s;
+      if (!get_string(f, k, s)) continue;
+      tcp = &f.key_node;
+      const size_t colon = s.rfind(':');
+      const std::string host = colon == std::string::npos ? "127.0.0.1" : s.substr(0, colon);
+      const std::string port = colon == std::string::npos ? s : s.substr(colon + 1);
+      char* end = nullptr;
+      const long v = std::strtol(port.c_str(), &end, 10);
+      in_addr a{};
+      if (port.empty() || *end != '\0' || v < 1 || v > 65535) {
+        error(at(f), k, "expected PORT or HOST:PORT with a port 1..65535, got `" + s + "`");
+      } else if (inet_pton(AF_INET, host.c_str(), &a) != 1) {
+        error(at(f), k, "`" + host + "` is not an IPv4 address");
+      } else {
+        r.tcp_host = host;
+        r.tcp_port = static_cast<int>(v);
+      }
+    } else if (f.key == "topic") {
+      if (get_string(f, k, r.topic) && !valid_topic(r.topic)) {
+        error(at(f), k, "bad topic name `" + r.topic + "`");
+      }
+    } else {
+      get_double(f, k, 0.0, true, 3600.0, "s", r.timeout_s);
+    }
+  }
+  if (tcp && !r.topic.empty()) error(*tcp, key, "give one readiness check: `tcp` or `topic`, not both");
+}
+
+void Loader::check_dependencies(const Composition& c) {
+  deps_by_index_.resize(c.processes.size());
+  for (size_t i = 0; i < c.processes.size(); ++i) {
+    const ProcessSpec& p = c.processes[i];
+    for (const auto& [dep, r] : deps_by_index_[i]) {
+      const ProcessSpec* q = c.process(dep);
+      if (!q) {
+        std::vector<std::string> names;
+        for (const auto& x : c.processes) names.push_back(x.name);
+        error(r, "unknown process `" + dep + "`; processes: " + join(names));
+      } else if (q == &p) {
+        error(r, "process `" + p.name + "` depends on itself");
+      } else if (q->machine != p.machine) {
+        error(r, "process `" + p.name + "` (machine `" + p.machine + "`) depends on `" + dep + "` of machine `" +
+                     q->machine + "`: dependencies are started by one launcher, so both must be on one machine");
+      }
+    }
+  }
+  // Cycles: depth-first, reporting each cycle once at the dependency entry that closes it.
+  std::map<std::string, size_t> index;
+  for (size_t i = 0; i < c.processes.size(); ++i) index[c.processes[i].name] = i;
+  std::vector<int> state(c.processes.size(), 0);   // 0 new, 1 on the path, 2 done
+  std::vector<size_t> path;
+  std::function<void(size_t)> visit = [&](size_t i) {
+    state[i] = 1;
+    path.push_back(i);
+    for (const auto& [dep, r] : deps_by_index_[i]) {
+      auto it = index.find(dep);
+      if (it == index.end() || it->second == i) continue;
+      const size_t j = it->second;
+      if (state[j] == 1) {
+        std::string cycle;
+        auto from = std::find(path.begin(), path.end(), j);
+        for (auto k = from; k != path.end(); ++k) cycle += c.processes[*k].name + " -> ";
+        cycle += c.processes[j].name;
+        error(r, "dependency cycle: " + cycle + " (depends_on must not loop)");
+      } else if (state[j] == 0) {
+        visit(j);
+      }
+    }
+    path.pop_back();
+    state[i] = 2;
+  };
+  for (size_t i = 0; i < c.processes.size(); ++i) {
+    if (state[i] == 0) visit(i);
+  }
 }
 
 void Loader::check_topics(const Composition& c, const std::map<std::string, SourceRef>& port_refs) {
@@ -992,9 +1179,11 @@ Composition Loader::run(const std::string& text) {
     error(at(*processes), "processes", "expected a non-empty list of processes, got " + kind_of(processes->value));
   } else {
     for (size_t i = 0; i < processes->value.size(); ++i) {
+      c_index_ = c.processes.size();
       read_process(processes->value[i], i, c, component_names, process_names, port_refs);
     }
   }
+  check_dependencies(c);
   check_topics(c, port_refs);
   return c;
 }

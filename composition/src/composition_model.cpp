@@ -1,6 +1,10 @@
 // pbd — the composition model: small accessors of composition.hpp.
 #include <pbd/composition.hpp>
 
+#include <algorithm>
+#include <functional>
+#include <map>
+
 namespace pbd {
 
 std::string SourceRef::str() const {
@@ -72,6 +76,29 @@ const ProcessSpec* Composition::process(const std::string& n) const {
     }
   }
   return nullptr;
+}
+
+}  // namespace pbd
+
+namespace pbd {
+
+std::vector<const ProcessSpec*> start_order(const Composition& c, const std::vector<const ProcessSpec*>& subset) {
+  // Depth-first over depends_on in file order; a dependency outside `subset` is someone else's to start.
+  std::vector<const ProcessSpec*> out;
+  std::map<std::string, int> mark;   // 1: in progress, 2: placed
+  std::function<void(const ProcessSpec*)> visit = [&](const ProcessSpec* p) {
+    int& m = mark[p->name];
+    if (m != 0) return;   // placed, or a cycle (validation reports it)
+    m = 1;
+    for (const auto& d : p->depends_on) {
+      const ProcessSpec* q = c.process(d);
+      if (q && std::find(subset.begin(), subset.end(), q) != subset.end()) visit(q);
+    }
+    mark[p->name] = 2;
+    out.push_back(p);
+  };
+  for (const ProcessSpec* p : subset) visit(p);
+  return out;
 }
 
 }  // namespace pbd

@@ -154,11 +154,16 @@ std::string composition_summary(const Composition& c, const Registry* registry) 
   for (const auto& pl : c.plugins) o << "  plugin " << pl << "\n";
   for (const auto& m : c.machines) {
     o << "  machine " << m.name << " (" << m.address << ")\n";
-    for (const ProcessSpec* p : processes_on(c, m.name)) {
-      o << "    process " << p->name << " (restart " << to_string(p->restart.when) << "):";
+    for (const ProcessSpec* p : start_order(c, processes_on(c, m.name))) {
+      o << "    process " << p->name << " (restart " << to_string(p->restart.when);
+      for (size_t i = 0; i < p->depends_on.size(); ++i) o << (i ? ", " : "; after ") << p->depends_on[i];
+      o << "):";
       for (size_t i = 0; i < p->components.size(); ++i) {
         o << (i ? ", " : " ") << p->components[i].name << " (" << p->components[i].type << ")";
       }
+      for (size_t i = 0; i < p->command.size(); ++i) o << (i ? " " : " command: ") << p->command[i];
+      if (p->ready.tcp_port > 0) o << "; ready when " << p->ready.tcp_host << ":" << p->ready.tcp_port << " accepts";
+      if (!p->ready.topic.empty()) o << "; ready when " << p->ready.topic << " has a writer";
       o << "\n";
     }
   }

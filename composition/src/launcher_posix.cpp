@@ -2,6 +2,11 @@
 // SIGCHLD/SIGINT/SIGTERM through a self-pipe, driving the Supervisor state machine.
 #include <pbd/composition_loader.hpp>
 #include <pbd/launcher.hpp>
+#include <pbd/raw.hpp>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <fcntl.h>
 #include <poll.h>
@@ -15,6 +20,7 @@
 #include <cstdio>
 #include <chrono>
 #include <cstring>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -30,6 +36,29 @@ std::vector<std::string> container_command(const std::string& exe, const std::st
 }
 
 namespace {
+
+/// True when a TCP connection to host:port is accepted within 100 ms (then closed at once).
+bool tcp_accepts(const std::string& host, int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  inet_pton(AF_INET, host.c_str(), &a.sin_addr);
+  bool ok = false;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+    ok = true;
+  } else if (errno == EINPROGRESS) {
+    pollfd p{fd, POLLOUT, 0};
+    if (::poll(&p, 1, 100) == 1) {
+      int err = 0;
+      socklen_t len = sizeof err;
+      ok = getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len) == 0 && err == 0;
+    }
+  }
+  close(fd);
+  return ok;
+}
 
 int g_signal_pipe[2] = {-1, -1};
 volatile sig_atomic_t g_stop_signal = 0;
@@ -56,6 +85,8 @@ public:
 struct OutputStream {
   int fd = -1;           // read end of the pipe
   bool is_err = false;   // child stderr → our stderr
+  bool is_ready = false; // the readiness pipe of a pbd container (PBD_READY_FD)
+  size_t index = 0;      // supervised process it belongs to
   std::string prefix;    // "[producer] "
   std::string partial;   // bytes after the last newline
 };
@@ -65,7 +96,12 @@ struct Child {
   std::vector<std::string> argv;            // program and arguments
   std::vector<std::string> env;             // extra KEY=VALUE
   std::string name;                         // prefix
+  std::string cwd;                          // working directory (empty: ours)
+  bool ready_pipe = false;                  // give it PBD_READY_FD (a pbd container reports "configured")
 };
+
+/// The fd number a container finds its readiness pipe on.
+constexpr int kReadyFd = 3;
 
 class ForkSpawner : public Spawner {
 public:
@@ -75,7 +111,11 @@ public:
 
   int spawn(size_t index, int restarts, std::string& error) override {
     const Child& c = children_[index];
-    int out_pipe[2], err_pipe[2];
+    int out_pipe[2], err_pipe[2], ready_pipe[2] = {-1, -1};
+    if (c.ready_pipe && pipe2(ready_pipe, O_CLOEXEC) != 0) {
+      error = std::string("pipe: ") + std::strerror(errno);
+      return -1;
+    }
     if (pipe2(out_pipe, O_CLOEXEC) != 0) {
       error = std::string("pipe: ") + std::strerror(errno);
       return -1;
@@ -97,11 +137,13 @@ public:
       for (const auto& x : c.env) {
         if (kv.compare(0, x.find('=') + 1, x, 0, x.find('=') + 1) == 0) overridden = true;
       }
-      if (kv.rfind("PBD_RESTARTS=", 0) == 0) overridden = true;
+      if (kv.rfind("PBD_RESTARTS=", 0) == 0 || kv.rfind("PBD_READY_FD=", 0) == 0) overridden = true;
       if (!overridden) env_store.push_back(kv);
     }
     for (const auto& x : c.env) env_store.push_back(x);
     env_store.push_back("PBD_RESTARTS=" + std::to_string(restarts));
+    if (c.ready_pipe) env_store.push_back("PBD_READY_FD=" + std::to_string(kReadyFd));
+    const char* cwd = c.cwd.empty() ? nullptr : c.cwd.c_str();
     std::vector<char*> envp;
     for (const auto& e : env_store) envp.push_back(const_cast<char*>(e.c_str()));
     envp.push_back(nullptr);
@@ -119,6 +161,7 @@ public:
     if (pid < 0) {
       error = std::string("fork: ") + std::strerror(errno);
       close(out_pipe[0]); close(out_pipe[1]); close(err_pipe[0]); close(err_pipe[1]);
+      if (ready_pipe[0] >= 0) { close(ready_pipe[0]); close(ready_pipe[1]); }
       return -1;
     }
     if (pid == 0) {
@@ -133,6 +176,18 @@ public:
       sigprocmask(SIG_SETMASK, &none, nullptr);
       dup2(out_pipe[1], 1);
       dup2(err_pipe[1], 2);
+      if (ready_pipe[1] >= 0) {
+        if (ready_pipe[1] == kReadyFd) fcntl(kReadyFd, F_SETFD, 0);   // dup2 onto itself keeps CLOEXEC
+        else dup2(ready_pipe[1], kReadyFd);
+      }
+      if (cwd && chdir(cwd) != 0) {
+        const char* msg = "cannot change to the working directory ";
+        ssize_t n = write(2, msg, std::strlen(msg));
+        n = write(2, cwd, std::strlen(cwd));
+        n = write(2, "\n", 1);
+        (void)n;
+        _exit(127);
+      }
       if (search_path) {
         for (const auto& cand : path_candidates) execve(cand.c_str(), argv.data(), envp.data());
       } else {
@@ -148,11 +203,15 @@ public:
     setpgid(pid, pid);
     close(out_pipe[1]);
     close(err_pipe[1]);
-    for (int k = 0; k < 2; ++k) {
+    if (ready_pipe[1] >= 0) close(ready_pipe[1]);
+    for (int k = 0; k < 3; ++k) {
+      if (k == 2 && ready_pipe[0] < 0) break;
       auto s = std::make_unique<OutputStream>();
-      s->fd = k == 0 ? out_pipe[0] : err_pipe[0];
+      s->fd = k == 0 ? out_pipe[0] : k == 1 ? err_pipe[0] : ready_pipe[0];
       fcntl(s->fd, F_SETFL, fcntl(s->fd, F_GETFL) | O_NONBLOCK);
       s->is_err = k == 1;
+      s->is_ready = k == 2;
+      s->index = index;
       s->prefix = "[" + c.name + "] ";
       streams.push_back(std::move(s));
     }
@@ -165,11 +224,16 @@ public:
     if (::kill(-pid, sig) != 0) ::kill(pid, sig);   // the group; the process alone if it has left it
   }
 
-  /// Reads what is available on stream `s`; returns false at EOF (stream closed).
-  bool drain(OutputStream& s) {
+  /// Reads what is available on stream `s`; returns false at EOF (stream closed). A readiness pipe
+  /// that delivers its line calls `on_ready(index)`.
+  bool drain(OutputStream& s, const std::function<void(size_t)>& on_ready = {}) {
     char buf[4096];
     for (;;) {
       const ssize_t n = read(s.fd, buf, sizeof buf);
+      if (n > 0 && s.is_ready) {
+        if (on_ready) on_ready(s.index);
+        continue;
+      }
       if (n > 0) {
         s.partial.append(buf, static_cast<size_t>(n));
         size_t nl;
@@ -180,7 +244,7 @@ public:
         continue;
       }
       if (n == 0) {
-        if (!s.partial.empty()) emit(s, s.partial);
+        if (!s.partial.empty() && !s.is_ready) emit(s, s.partial);
         s.partial.clear();
         return false;
       }
@@ -227,18 +291,52 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
     children.push_back({{o.fastdds, "discovery", "-i", "0", "-l", m ? m->address : "127.0.0.1", "-p",
                          std::to_string(c.dds.server_port)},
                         {},
-                        sp.name});
+                        sp.name,
+                        "",
+                        false});
   }
-  const auto mine = processes_on(c, o.machine);
+  const auto mine = start_order(c, processes_on(c, o.machine));
   if (mine.empty()) {
     out << "pbd launch: no process of " << c.file << " runs on machine `" << o.machine << "`\n";
     return 0;
   }
+  const size_t first = procs.size();   // index of the first composition process
+  std::map<std::string, size_t> index_of;
+  for (size_t k = 0; k < mine.size(); ++k) index_of[mine[k]->name] = first + k;
+  // Readiness checks the launcher makes for command processes (TCP port, topic writer).
+  struct ReadyCheck {
+    size_t index;
+    ReadySpec spec;
+  };
+  std::vector<ReadyCheck> checks;
   for (const ProcessSpec* p : mine) {
-    procs.push_back({p->name, p->restart, false});
-    children.push_back({container_command(exe, c.embedded ? std::string() : c.file, p->name),
-                        {"PBD_MACHINE=" + p->machine, "PBD_PROCESS=" + p->name},
-                        p->name});
+    SupervisedProcess sp;
+    sp.name = p->name;
+    sp.restart = p->restart;
+    for (const auto& d : p->depends_on) {
+      auto it = index_of.find(d);
+      if (it != index_of.end()) sp.depends_on.push_back(it->second);
+    }
+    sp.ready_timeout_s = p->ready.timeout_s;
+    std::vector<std::string> env{"PBD_MACHINE=" + p->machine, "PBD_PROCESS=" + p->name};
+    if (p->is_command()) {
+      for (const auto& [k, v] : p->env) env.push_back(k + "=" + v);
+      sp.wait_ready = p->ready.tcp_port > 0 || !p->ready.topic.empty();
+      if (sp.wait_ready) checks.push_back({procs.size(), p->ready});
+      children.push_back({p->command, env, p->name, p->cwd, false});
+    } else {
+      sp.wait_ready = true;   // its container reports when its components are configured
+      children.push_back({container_command(exe, c.embedded ? std::string() : c.file, p->name), env, p->name, "", true});
+    }
+    procs.push_back(sp);
+  }
+  // Topic readiness needs a participant on the composition's domain: made only when asked for.
+  std::unique_ptr<raw::Domain> domain;
+  for (const auto& ch : checks) {
+    if (!ch.spec.topic.empty() && !domain) {
+      domain = std::make_unique<raw::Domain>(c, o.machine.empty() ? c.processes.front().machine : o.machine,
+                                             "pbd-launch");
+    }
   }
   for (const auto& w : c.warnings) out << w << "\n";
 
@@ -268,6 +366,18 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
   out << "pbd launch: composition `" << c.name << "` (" << c.file << "), domain " << c.dds.domain << ", discovery "
       << to_string(c.dds.discovery) << (o.machine.empty() ? std::string(", all machines") : ", machine " + o.machine)
       << "\n";
+  {
+    std::string order;
+    for (size_t k = 0; k < procs.size(); ++k) {
+      order += (k ? " -> " : "") + procs[k].name;
+      if (!procs[k].depends_on.empty()) {
+        std::string deps;
+        for (size_t d : procs[k].depends_on) deps += (deps.empty() ? "" : ", ") + procs[d].name;
+        order += " (after " + deps + ")";
+      }
+    }
+    out << "pbd launch: start order: " << order << "\n";
+  }
   sup.start();
   // Where each component runs.
   out << std::left << std::setw(14) << "MACHINE" << std::setw(18) << "PROCESS" << std::setw(9) << "PID"
@@ -277,7 +387,9 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
     const ProcessSpec* p = c.process(procs[i].name);
     const std::string machine = p ? p->machine : c.dds.server_machine;
     std::string comps;
-    if (p) {
+    if (p && p->is_command()) {
+      for (const auto& a : p->command) comps += (comps.empty() ? "command: " : " ") + a;
+    } else if (p) {
       for (const auto& ci : p->components) comps += (comps.empty() ? "" : ", ") + ci.name + " (" + ci.type + ")";
     } else {
       comps = "fastdds discovery server on port " + std::to_string(c.dds.server_port);
@@ -291,8 +403,26 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
 
   const double t0 = clock.now_s();
   bool duration_done = false;
+  double next_check_s = 0;
+  auto run_checks = [&] {
+    if (clock.now_s() < next_check_s) return;
+    next_check_s = clock.now_s() + 0.1;
+    for (const auto& ch : checks) {
+      const ProcessStatus& st = sup.status()[ch.index];
+      if (st.state != ProcState::Running || st.ready) continue;
+      bool ok = false;
+      if (ch.spec.tcp_port > 0) ok = tcp_accepts(ch.spec.tcp_host, ch.spec.tcp_port);
+      if (!ch.spec.topic.empty() && domain) ok = domain->wait_writer(ch.spec.topic, std::chrono::nanoseconds(0)).has_value();
+      if (ok) sup.on_ready(ch.index);
+    }
+  };
   while (!sup.finished()) {
+    run_checks();
     double wait = sup.poll();
+    for (const auto& ch : checks) {
+      const ProcessStatus& st = sup.status()[ch.index];
+      if (st.state == ProcState::Running && !st.ready && (wait < 0 || wait > 0.1)) wait = 0.1;
+    }
     if (o.duration_s > 0 && !duration_done) {
       const double left = t0 + o.duration_s - clock.now_s();
       if (left <= 0) {
@@ -319,7 +449,7 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
     for (size_t k = 1; k < fds.size(); ++k) {
       if (fds[k].revents & (POLLIN | POLLHUP | POLLERR)) {
         OutputStream& s = *spawner.streams[k - 1];
-        if (!spawner.drain(s)) {
+        if (!spawner.drain(s, [&](size_t i) { sup.on_ready(i); })) {
           close(s.fd);
           s.fd = -1;
         }

@@ -50,10 +50,48 @@ double Supervisor::backoff_s(const RestartPolicy& p, size_t n) {
 }
 
 void Supervisor::start() {
+  started_ = true;
   for (size_t i = 0; i < procs_.size(); ++i) {
-    if (shutting_down_) break;
-    launch(i);
+    if (status_[i].state == ProcState::Pending && !deps_ready(i)) {
+      std::string names;
+      for (size_t d : procs_[i].depends_on) {
+        if (!status_[d].ready) names += (names.empty() ? "`" : ", `") + procs_[d].name + "`";
+      }
+      event("`" + procs_[i].name + "` waits until " + names + " ready");
+    }
   }
+  start_waiting();
+}
+
+bool Supervisor::deps_ready(size_t i) const {
+  for (size_t d : procs_[i].depends_on) {
+    if (d >= status_.size() || !status_[d].ready) return false;
+  }
+  return true;
+}
+
+void Supervisor::start_waiting() {
+  // Launching one may make it ready at once (no readiness check), which may unblock earlier ones.
+  for (bool progress = true; progress && !shutting_down_;) {
+    progress = false;
+    for (size_t i = 0; i < procs_.size() && !shutting_down_; ++i) {
+      if (status_[i].state == ProcState::Pending && status_[i].pid == 0 && deps_ready(i)) {
+        launch(i);
+        progress = true;
+      }
+    }
+  }
+}
+
+void Supervisor::on_ready(size_t i) {
+  if (i >= status_.size() || status_[i].state != ProcState::Running || status_[i].ready) return;
+  became_ready(i);
+}
+
+void Supervisor::became_ready(size_t i) {
+  status_[i].ready = true;
+  if (procs_[i].wait_ready) event("process `" + procs_[i].name + "` is ready");
+  if (started_) start_waiting();
 }
 
 void Supervisor::launch(size_t i) {
@@ -70,13 +108,17 @@ void Supervisor::launch(size_t i) {
   }
   s.pid = pid;
   s.state = ProcState::Running;
+  s.ready = false;
+  s.ready_deadline_s = clock_.now_s() + procs_[i].ready_timeout_s;
   if (on_started) on_started(i, pid);
+  if (!procs_[i].wait_ready) became_ready(i);
 }
 
 void Supervisor::ended(size_t i, const ExitStatus& st, const std::string& what) {
   ProcessStatus& s = status_[i];
   const RestartPolicy& p = procs_[i].restart;
   s.last_exit = st;
+  s.ready = false;   // a restarted process must become ready again (its running dependents are left alone)
   const double now = clock_.now_s();
   bool restart = false;
   switch (p.when) {
@@ -109,6 +151,22 @@ void Supervisor::ended(size_t i, const ExitStatus& st, const std::string& what) 
       event("process `" + s.name + "` " + what + "; restarting in " + secs(delay) + " (restart " +
             std::to_string(t.size()) + " of at most " + std::to_string(p.max_restarts) + " within " +
             secs(p.window_s) + ")");
+    }
+  }
+  // A process that will not run again leaves its waiting dependents without a start: stop everything.
+  if (!shutting_down_ && (s.state == ProcState::Failed || s.state == ProcState::Exited)) {
+    for (size_t k = 0; k < procs_.size(); ++k) {
+      const auto& deps = procs_[k].depends_on;
+      if (status_[k].state == ProcState::Pending && status_[k].pid == 0 &&
+          std::find(deps.begin(), deps.end(), i) != deps.end()) {
+        if (s.state == ProcState::Exited) {
+          s.state = ProcState::Failed;
+          s.failure = what + " before it was ready, and `" + procs_[k].name + "` depends on it";
+        }
+        shutdown("`" + procs_[k].name + "` cannot start: `" + s.name + "` " +
+                 (s.state == ProcState::Failed ? "failed" : "ended"));
+        return;
+      }
     }
   }
   // When every main process has ended, stop the helpers too.
@@ -199,6 +257,15 @@ double Supervisor::poll() {
       } else {
         consider(s.restart_at_s);
       }
+    } else if (s.state == ProcState::Running && !s.ready && procs_[i].wait_ready && !shutting_down_) {
+      if (s.ready_deadline_s <= now) {
+        ready_failed_ = true;
+        s.failure = "not ready within " + secs(procs_[i].ready_timeout_s) + " of its start";
+        event("process `" + s.name + "` " + s.failure);
+        shutdown("`" + s.name + "` was not ready in time");
+        return 0;
+      }
+      consider(s.ready_deadline_s);
     } else if (s.state == ProcState::Stopping && !s.killed) {
       if (s.kill_at_s <= now) {
         event("`" + s.name + "` still running " + secs(stop_timeout_s_) + " after SIGTERM: SIGKILL");
@@ -220,6 +287,7 @@ bool Supervisor::finished() const {
 }
 
 bool Supervisor::failed() const {
+  if (ready_failed_) return true;
   for (const auto& s : status_) {
     if (s.state == ProcState::Failed) return true;
   }

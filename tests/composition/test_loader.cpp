@@ -206,3 +206,41 @@ TEST(EmbeddedDefault, MatchesDemoYaml) {
   EXPECT_EQ(std::string(default_composition_text()), read(std::string(PBD_SOURCE_DIR) + "/config/compositions/demo.yaml"))
       << "the embedded default must be generated from config/compositions/demo.yaml";
 }
+
+TEST_F(Loader, CommandProcessesWithDependenciesAndReadiness) {
+  const std::string text = R"(
+processes:
+  - name: bridge
+    depends_on: [sim]
+    components: [{ type: ctest_sink }]
+  - name: sim
+    command: [ursim, --port-base, "31000"]
+    env: { SIM_SPEED: "2", MODE: fast }
+    cwd: .
+    ready: { tcp: "31001", timeout_s: 5 }
+  - name: viewer
+    depends_on: [bridge, sim]
+    command: [viewer]
+    ready: { topic: robot/state }
+  - name: source
+    components: [{ type: ctest_source }]
+)";
+  const Composition c = load_composition_text(text, "deps.yaml", {}, kDir);
+  const ProcessSpec* sim = c.process("sim");
+  ASSERT_NE(sim, nullptr);
+  EXPECT_TRUE(sim->is_command());
+  EXPECT_EQ(sim->command, (std::vector<std::string>{"ursim", "--port-base", "31000"}));
+  EXPECT_EQ(sim->env.at("SIM_SPEED"), "2");
+  EXPECT_TRUE(fs::equivalent(sim->cwd, kDir)) << sim->cwd;
+  EXPECT_EQ(sim->ready.tcp_host, "127.0.0.1");
+  EXPECT_EQ(sim->ready.tcp_port, 31001);
+  EXPECT_DOUBLE_EQ(sim->ready.timeout_s, 5.0);
+  EXPECT_TRUE(sim->components.empty());
+  EXPECT_EQ(c.process("viewer")->ready.topic, "robot/state");
+  EXPECT_EQ(c.process("bridge")->depends_on, std::vector<std::string>{"sim"});
+  std::vector<const ProcessSpec*> all;
+  for (const auto& p : c.processes) all.push_back(&p);
+  std::vector<std::string> order;
+  for (const ProcessSpec* p : start_order(c, all)) order.push_back(p->name);
+  EXPECT_EQ(order, (std::vector<std::string>{"sim", "bridge", "viewer", "source"}));
+}

@@ -251,3 +251,84 @@ TEST(Supervisor, ASpawnFailureFollowsThePolicy) {
   EXPECT_NE(sup.status()[0].failure.find("could not be started: no such program"), std::string::npos)
       << sup.status()[0].failure;
 }
+
+TEST(Supervisor, DependentsStartWhenTheirDependenciesAreReady) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  std::vector<SupervisedProcess> procs(3);
+  procs[0].name = "sim";
+  procs[0].wait_ready = true;      // e.g. its TCP port
+  procs[1].name = "bridge";
+  procs[1].depends_on = {0};
+  procs[1].wait_ready = true;      // a pbd process: ready when configured
+  procs[2].name = "logger";        // no readiness check: ready once started
+  procs[2].depends_on = {1};
+  std::vector<std::string> events;
+  Supervisor sup(procs, sp, clock);
+  sup.on_event = [&](const std::string& e) { events.push_back(e); };
+  sup.start();
+  ASSERT_EQ(sp.of("spawn").size(), 1u);
+  EXPECT_EQ(sp.of("spawn")[0].index, 0u);
+  EXPECT_EQ(sup.status()[1].state, ProcState::Pending);
+  sup.on_ready(1);                 // not running: ignored
+  EXPECT_EQ(sp.of("spawn").size(), 1u);
+  clock.t += 1;
+  sup.poll();
+  sup.on_ready(0);
+  ASSERT_EQ(sp.of("spawn").size(), 2u);
+  EXPECT_EQ(sp.of("spawn")[1].index, 1u);
+  EXPECT_EQ(sup.status()[2].state, ProcState::Pending);
+  sup.on_ready(1);
+  ASSERT_EQ(sp.of("spawn").size(), 3u);
+  EXPECT_EQ(sp.of("spawn")[2].index, 2u);
+  EXPECT_EQ(sup.started_order(), (std::vector<size_t>{0, 1, 2}));
+  // Shutdown in reverse start order: logger, bridge, sim.
+  sup.shutdown("test");
+  ASSERT_EQ(sp.of("term").size(), 1u);
+  EXPECT_EQ(sp.of("term")[0].index, 2u);
+  sup.on_exit(sp.of("spawn")[2].pid, kSigterm);
+  EXPECT_EQ(sp.of("term")[1].index, 1u);
+  bool waited = false;
+  for (const auto& e : events) waited = waited || e.find("`bridge` waits until `sim` ready") != std::string::npos;
+  EXPECT_TRUE(waited);
+}
+
+TEST(Supervisor, NotReadyInTimeFailsTheLaunch) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  std::vector<SupervisedProcess> procs(2);
+  procs[0].name = "sim";
+  procs[0].wait_ready = true;
+  procs[0].ready_timeout_s = 5;
+  procs[1].name = "bridge";
+  procs[1].depends_on = {0};
+  Supervisor sup(procs, sp, clock);
+  sup.start();
+  clock.t += 4.9;
+  sup.poll();
+  EXPECT_FALSE(sup.shutting_down());
+  clock.t += 0.2;
+  sup.poll();
+  EXPECT_TRUE(sup.shutting_down());
+  EXPECT_TRUE(sup.failed());
+  EXPECT_EQ(sp.of("spawn").size(), 1u);   // the bridge never started
+  EXPECT_EQ(sp.of("term").size(), 1u);
+}
+
+TEST(Supervisor, ADependencyThatEndsBeforeReadyStopsTheLaunch) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  std::vector<SupervisedProcess> procs(2);
+  procs[0].name = "sim";
+  procs[0].wait_ready = true;
+  procs[0].restart = policy(RestartPolicy::When::Never);
+  procs[1].name = "bridge";
+  procs[1].depends_on = {0};
+  Supervisor sup(procs, sp, clock);
+  sup.start();
+  sup.on_exit(sp.of("spawn")[0].pid, kOk);
+  EXPECT_TRUE(sup.shutting_down());
+  EXPECT_TRUE(sup.failed());
+  EXPECT_TRUE(sup.finished());
+  EXPECT_NE(sup.status()[0].failure.find("`bridge` depends on it"), std::string::npos) << sup.status()[0].failure;
+}

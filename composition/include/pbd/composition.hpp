@@ -95,6 +95,16 @@ struct RealtimeSpec {
   std::vector<int> cpus;                ///< CPU affinity of the whole process (empty: any CPU)
 };
 
+/// When a process counts as ready for the processes that depend on it (`ready:`). A pbd process is ready
+/// when its components are configured; a command process when the given TCP port accepts a connection
+/// or the given topic has a writer, or as soon as it is started when neither is given.
+struct ReadySpec {
+  std::string tcp_host;                 ///< `tcp: HOST:PORT` (or `tcp: PORT`: 127.0.0.1); empty: none
+  int tcp_port = 0;                     ///< 1..65535
+  std::string topic;                    ///< `topic: NAME`: ready when a writer of it is discovered; empty: none
+  double timeout_s = 30.0;              ///< not ready within this long after a start: the launch fails [s]
+};
+
 struct ProcessSpec {
   std::string name;                     ///< unique in the composition
   std::string machine;                  ///< a key of Composition::machines
@@ -104,7 +114,15 @@ struct ProcessSpec {
   ClockSpec clock;                      ///< system or topic clock
   RealtimeSpec realtime;                ///< SCHED_FIFO priority and CPU affinity
   std::vector<ComponentInstance> components;   ///< hosted on one DomainParticipant, in start order
+  /// An external program instead of components (`command: [argv...]`): a simulator, another vendor's DDS
+  /// program, a driver. argv[0] is looked up in PATH unless it contains a '/'.
+  std::vector<std::string> command;
+  std::map<std::string, std::string> env;   ///< extra environment of a command process
+  std::string cwd;                      ///< working directory of a command process (resolved; empty: inherited)
+  std::vector<std::string> depends_on;  ///< processes (same machine) that must be ready before this one starts
+  ReadySpec ready;                      ///< when this process is ready for its dependents
   SourceRef where;                      ///< where the process was declared
+  bool is_command() const { return !command.empty(); }
 };
 
 struct Composition {
@@ -121,5 +139,9 @@ struct Composition {
   const MachineSpec* machine(const std::string& name) const;   ///< nullptr if unknown
   const ProcessSpec* process(const std::string& name) const;   ///< nullptr if unknown
 };
+
+/// The processes in start order: every process after the ones it depends on, otherwise in file order.
+/// (Validation refuses cycles; with one, the processes of the cycle come last in file order.)
+std::vector<const ProcessSpec*> start_order(const Composition& c, const std::vector<const ProcessSpec*>& subset);
 
 }  // namespace pbd

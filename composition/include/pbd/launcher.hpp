@@ -46,6 +46,9 @@ struct SupervisedProcess {
   std::string name;            ///< process name (log prefix)
   RestartPolicy restart;       ///< what to do when it exits
   bool auxiliary = false;      ///< a helper (discovery server): it alone does not keep the launch alive
+  std::vector<size_t> depends_on;   ///< indices of processes that must be ready before this one starts
+  bool wait_ready = false;     ///< ready only when on_ready() says so (else as soon as it is started)
+  double ready_timeout_s = 30; ///< wait_ready: not ready this long after a start → the launch fails [s]
 };
 
 enum class ProcState {
@@ -70,6 +73,8 @@ struct ProcessStatus {
   bool killed = false;           ///< Stopping: SIGKILL already sent
   ExitStatus last_exit;          ///< how the last run ended
   std::string failure;           ///< Failed: why
+  bool ready = false;            ///< its dependents may start (reset when it ends)
+  double ready_deadline_s = 0;   ///< Running and not ready: when the wait for readiness fails [s]
 };
 
 /// The restart and shutdown state machine.
@@ -79,8 +84,13 @@ public:
   Supervisor(std::vector<SupervisedProcess> processes, Spawner& spawner, const MonotonicClock& clock,
              double stop_timeout_s = 5.0);
 
-  /// Starts every process, in order.
+  /// Starts every process whose dependencies are ready, in order; the others when they become ready.
   void start();
+  /// Process `index` is ready (its components are configured, its port accepts, its topic has a writer):
+  /// the processes waiting for it start. Ignored unless it is running and not ready yet.
+  void on_ready(size_t index);
+  /// Index order in which processes were first started (the reverse is the shutdown order).
+  const std::vector<size_t>& started_order() const { return start_order_; }
   /// A child ended (from waitpid). Unknown pids are ignored.
   void on_exit(int pid, const ExitStatus& status);
   /// Stops everything: cancels pending restarts, then SIGTERMs running processes one by one in reverse
@@ -105,6 +115,9 @@ public:
 
 private:
   void launch(size_t i);
+  void start_waiting();              // launches the pending processes whose dependencies are ready
+  void became_ready(size_t i);
+  bool deps_ready(size_t i) const;
   void ended(size_t i, const ExitStatus& st, const std::string& what);
   void advance_shutdown();
   void event(const std::string& s) {
@@ -118,6 +131,8 @@ private:
   const MonotonicClock& clock_;
   double stop_timeout_s_;
   bool shutting_down_ = false;
+  bool started_ = false;
+  bool ready_failed_ = false;        // some process was not ready in time
 };
 
 /// Options of `pbd launch`.

@@ -97,13 +97,25 @@ int run_container(const pbd::cli::Args& args) {
     std::cerr << "pbd container: no process `" << process << "` in " << c->file << "\n";
     return 1;
   }
+  if (c->process(process)->is_command()) {
+    std::cerr << "pbd container: process `" << process << "` of " << c->file << " is a `command` process (`pbd launch` runs it)\n";
+    return 1;
+  }
   pbd::HostOptions opt;
   opt.machine = machine;
   opt.on_fatal = [](const std::string&) { ::kill(::getpid(), SIGUSR1); };
   if (const char* r = std::getenv("PBD_RESTARTS")) opt.restarts = static_cast<uint32_t>(std::strtoul(r, nullptr, 10));
   try {
     pbd::ProcessHost host(*c, process, opt);
-    const auto report = host.start();
+    auto report = host.configure_all();
+    // Configured: the launcher may start the processes that depend on this one (PBD_READY_FD).
+    if (const char* fd = std::getenv("PBD_READY_FD"); fd && report.ok) {
+      const int ready_fd = std::atoi(fd);
+      ssize_t n = ::write(ready_fd, "ready\n", 6);
+      (void)n;
+      ::close(ready_fd);
+    }
+    if (report.ok) report = host.activate_all();
     if (!report.ok) {
       std::cerr << "pbd container: process `" << process << "` did not start:\n" << report.str() << "\n";
       host.shutdown();
