@@ -3,6 +3,8 @@
 // problem before throwing one CompositionError.
 #include <pbd/composition_loader.hpp>
 
+#include "qos_profiles.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <arpa/inet.h>
@@ -65,7 +67,8 @@ std::vector<TopicUse> composition_topics(const Composition& c, const Registry* r
       for (const auto& port : spec->ports) {
         TopicUse& t = topics[ci.topic_of(port)];
         t.topic = ci.topic_of(port);
-        TopicEndpoint e{p.name, ci.name, port.name, port.type_name, port.required};
+        TopicEndpoint e{p.name, ci.name, port.name, port.type_name, port.required, port.qos, ""};
+        if (auto q = ci.qos_profiles.find(port.name); q != ci.qos_profiles.end()) e.qos_profile = q->second;
         if (port.direction == Direction::Write) {
           if (t.writers.empty()) {
             t.type_name = port.type_name;
@@ -158,6 +161,8 @@ private:
   Registry& reg_;
   bool load_plugins_;
   std::set<std::string> qos_profiles_;   // profile names found in the QoS file
+  qos::ProfileFile profiles_;            // the QoS file's data writer / reader profiles
+  std::map<std::string, SourceRef> qos_refs_;   // component.port → where its QoS profile was given
   size_t c_index_ = 0;                   // index (in Composition::processes) of the process being read
   bool have_qos_file_ = false;
 
@@ -385,16 +390,11 @@ void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML
         if (!in) {
           error(at(d), key, "QoS file `" + s + "` not found (looked for " + c.dds.qos_file + ")");
         } else {
-          // Profile names, for checking `qos:` overrides: every profile_name="..." attribute.
-          std::stringstream ss;
-          ss << in.rdbuf();
-          const std::string xml = ss.str();
-          const std::string tag = "profile_name=\"";
-          for (size_t pos = xml.find(tag); pos != std::string::npos; pos = xml.find(tag, pos + 1)) {
-            const size_t b = pos + tag.size();
-            const size_t q = xml.find('"', b);
-            if (q != std::string::npos) qos_profiles_.insert(xml.substr(b, q - b));
-          }
+          // The profiles, parsed as XML: their names (for `qos:` overrides) and the QoS that decides
+          // whether the composition's writers and readers match.
+          profiles_ = qos::parse_profiles(c.dds.qos_file);
+          for (const auto& msg : profiles_.errors) error(at(d), key, "QoS file " + msg);
+          qos_profiles_.insert(profiles_.names.begin(), profiles_.names.end());
         }
       }
     } else if (d.key == "lease_announcement_s") {
@@ -796,7 +796,22 @@ void Loader::read_component(const YAML::Node& n, const std::string& key, Compone
         error(at(q), k, "QoS profile `" + profile + "` is not in the QoS file; its profiles: " + join(names));
         continue;
       }
+      const PortInfo* port = spec->find_port(q.key);
+      auto ep = profiles_.endpoints.find(profile);
+      const bool output = port->direction == Direction::Write;
+      if (ep == profiles_.endpoints.end() && !qos_profiles_.empty()) {
+        error(at(q), k, "QoS profile `" + profile + "` is not a " + (output ? "data_writer" : "data_reader") +
+                            " profile (port `" + q.key + "` is an " + (output ? "output" : "input") + ")");
+        continue;
+      }
+      if (ep != profiles_.endpoints.end() && ep->second.writer != output) {
+        error(at(q), k, "QoS profile `" + profile + "` is a " + (ep->second.writer ? "data_writer" : "data_reader") +
+                            " profile but port `" + q.key + "` is an " + (output ? "output (needs a data_writer profile)"
+                                                                                  : "input (needs a data_reader profile)"));
+        continue;
+      }
       ci.qos_profiles[q.key] = profile;
+      qos_refs_[ci.name + "." + q.key] = ref(at(q), k);
     }
   }
 }
@@ -1097,6 +1112,21 @@ void Loader::check_topics(const Composition& c, const std::map<std::string, Sour
       if (r.type_name != w0.type_name) {
         error(where(r), "topic `" + t.topic + "`: reader " + r.str() + " expects " + r.type_name + " but writer " + w0.str() +
                             " writes " + w0.type_name);
+      }
+      // QoS: every writer must be able to serve this reader (DDS request/offer rules).
+      auto match_qos = [&](const TopicEndpoint& e) {
+        auto p = profiles_.endpoints.find(e.qos_profile);
+        return !e.qos_profile.empty() && p != profiles_.endpoints.end() ? p->second.qos : qos::from_spec(e.qos);
+      };
+      const qos::MatchQos rq = match_qos(r);
+      for (const auto& w : t.writers) {
+        const qos::MatchQos wq = match_qos(w);
+        auto q = qos_refs_.find(r.str());
+        const SourceRef at_reader = q != qos_refs_.end() ? q->second : where(r);
+        for (const auto& why : qos::incompatibilities(wq, rq)) {
+          error(at_reader, "topic `" + t.topic + "`: writer " + w.str() + " (" + wq.origin + ") and reader " + r.str() + " (" +
+                              rq.origin + ") cannot match: " + why);
+        }
       }
     }
   }

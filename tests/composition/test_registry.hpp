@@ -62,6 +62,20 @@ inline void register_test_types() {
   sink.ports = {port("in", "test/samples", "pbd::msg::A", Direction::Read, true),
                 port("aux", "test/aux", "pbd::msg::A", Direction::Read, false)};
   Registry::global().add(sink);
+  // QoS checks: a best-effort source and a sink that asks for reliable, transient-local, 0.1 s deadline.
+  ComponentSpec be;
+  be.type = "ctest_be_source";
+  be.description = "best-effort source";
+  be.ports = {port("out", "test/samples", "pbd::msg::A", Direction::Write)};
+  be.ports[0].qos = QosSpec::state_stream();
+  Registry::global().add(be);
+  ComponentSpec strict;
+  strict.type = "ctest_strict_sink";
+  strict.description = "sink with strict QoS";
+  strict.ports = {port("in", "test/samples", "pbd::msg::A", Direction::Read)};
+  strict.ports[0].qos = QosSpec::latched();
+  strict.ports[0].qos.deadline_s = 0.1;
+  Registry::global().add(strict);
 }
 
 }  // namespace pbd::test

@@ -62,6 +62,8 @@ struct TopicEndpoint {
   std::string port;        ///< port name
   std::string type_name;   ///< IDL type of the port
   bool required = false;   ///< a Read port that must have a writer
+  QosSpec qos;             ///< the port's declared QoS
+  std::string qos_profile; ///< the XML profile that replaces it (`qos: { PORT: PROFILE }`), or empty
   std::string str() const { return component + "." + port; }   ///< "source.out"
 };
 
