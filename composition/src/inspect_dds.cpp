@@ -1,5 +1,5 @@
 // pbd — live inspection of a DDS domain: topics from discovery, type-agnostic echo (both on pbd::raw, the
-// raw topics and discovery API), component heartbeats on system/status.
+// raw topics and discovery API), component heartbeats on system/heartbeat (and system/status of older builds).
 #include <pbd/composition_loader.hpp>
 #include <pbd/inspect.hpp>
 #include <pbd/raw.hpp>
@@ -29,6 +29,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace fdds = ::eprosima::fastdds::dds;
 namespace rtps = ::eprosima::fastrtps::rtps;
@@ -174,14 +175,16 @@ int echo(const Target& target, const EchoOptions& o, std::ostream& out, const st
   return 0;
 }
 
-std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
-  raw::Domain d(target.composition, target.machine, "pbd-status");
-  fdds::DomainParticipant* p = d.participant();
-  fdds::TypeSupport type(new pbd::msg::ComponentStatusPubSubType());
+namespace {
+
+/// A keep-last-1 reader of heartbeats of type T on `topic`.
+template <class PubSub>
+fdds::DataReader* status_reader(fdds::DomainParticipant* p, const char* topic_name) {
+  fdds::TypeSupport type(new PubSub());
   type.register_type(p);
-  fdds::Topic* topic = p->create_topic(status_topic(), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  fdds::Topic* topic = p->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   fdds::Subscriber* sub = topic ? p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
-  if (!sub) throw ConfigError(std::string("cannot create topic ") + status_topic());
+  if (!sub) throw ConfigError(std::string("cannot create topic ") + topic_name);
   fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
   const QosSpec q = status_qos();
   rq.reliability().kind = q.reliability == QosSpec::Reliability::Reliable ? fdds::RELIABLE_RELIABILITY_QOS
@@ -191,58 +194,81 @@ std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
   rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   rq.history().depth = 1;
   fdds::DataReader* reader = sub->create_datareader(topic, rq);
-  if (!reader) throw ConfigError(std::string("cannot create a reader of ") + status_topic());
-  // The newest heartbeat per (machine, process, component, pid).
-  std::map<std::tuple<std::string, std::string, std::string, int32_t>, pbd::msg::ComponentStatus> latest;
-  std::map<std::tuple<std::string, std::string, std::string, int32_t>, int64_t> received_ns;   // local wall time
+  if (!reader) throw ConfigError(std::string("cannot create a reader of ") + topic_name);
+  return reader;
+}
+
+template <class M>
+StatusRow row_of(const M& m, const std::string& composition, int64_t received_ns, int64_t now_ns) {
+  StatusRow r;
+  r.composition = composition;
+  r.machine = m.machine();
+  r.host = m.host();
+  r.process = m.process();
+  r.pid = m.pid();
+  r.component = m.name();
+  r.type = m.component_type();
+  r.state = state_name(m.state());
+  r.reason = m.reason();
+  // Under a topic clock the stamp is simulated time: the age is then measured from our reception.
+  const int64_t stamp = m.clock() == pbd::msg::CLOCK_TOPIC ? received_ns : m.stamp_ns();
+  r.age_s = static_cast<double>(now_ns - stamp) * 1e-9;
+  r.clock = m.clock() == pbd::msg::CLOCK_TOPIC ? "topic" : m.clock() == pbd::msg::CLOCK_MANUAL ? "manual" : "system";
+  r.errors = m.errors();
+  r.recoveries = m.recoveries();
+  r.samples_dropped = m.samples_dropped();
+  r.stale_inputs = m.stale_inputs();
+  r.motion_armed = m.motion_armed();
+  r.loop_iterations = m.loop_iterations();
+  r.loop_overruns = m.loop_overruns();
+  r.loop_late_p99_s = m.loop_late_p99_s();
+  r.loop_late_max_s = m.loop_late_max_s();
+  r.period_s = m.period_s();
+  r.stale = m.state() != pbd::msg::LIFECYCLE_FINALIZED && m.period_s() > 0 && r.age_s > 3 * m.period_s();
+  r.restarts = m.restarts();
+  r.samples_in = m.samples_in();
+  r.samples_out = m.samples_out();
+  return r;
+}
+
+}  // namespace
+
+std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
+  raw::Domain d(target.composition, target.machine, "pbd-status");
+  fdds::DomainParticipant* p = d.participant();
+  fdds::DataReader* reader = status_reader<pbd::msg::ComponentHeartbeatPubSubType>(p, status_topic());
+  // Peers of builds before ComponentHeartbeat (their composition is not known: shown as "?").
+  fdds::DataReader* legacy = status_reader<pbd::msg::ComponentStatusPubSubType>(p, legacy_status_topic());
+  // The newest heartbeat per (composition, host, machine, process, component, pid).
+  using Key = std::tuple<std::string, std::string, std::string, std::string, std::string, int32_t>;
+  std::map<Key, std::pair<pbd::msg::ComponentHeartbeat, int64_t>> latest;   // and local reception time
+  std::map<Key, std::pair<pbd::msg::ComponentStatus, int64_t>> latest_legacy;
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  pbd::msg::ComponentHeartbeat hb;
   pbd::msg::ComponentStatus st;
   fdds::SampleInfo info;
   do {
     if (reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) {
-      while (reader->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK) {
+      while (reader->take_next_sample(&hb, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
-        const auto key = std::make_tuple(st.machine(), st.process(), st.name(), st.pid());
-        auto& slot = latest[key];
-        if (st.stamp_ns() >= slot.stamp_ns()) {
-          slot = st;
-          received_ns[key] = SystemClock().now_ns();
-        }
+        auto& slot = latest[Key{hb.composition(), hb.host(), hb.machine(), hb.process(), hb.name(), hb.pid()}];
+        if (hb.stamp_ns() >= slot.first.stamp_ns()) slot = {hb, SystemClock().now_ns()};
       }
+    }
+    while (legacy->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      auto& slot = latest_legacy[Key{"?", st.host(), st.machine(), st.process(), st.name(), st.pid()}];
+      if (st.stamp_ns() >= slot.first.stamp_ns()) slot = {st, SystemClock().now_ns()};
     }
   } while (std::chrono::steady_clock::now() < end);
   const int64_t now_ns = SystemClock().now_ns();
   std::vector<StatusRow> rows;
-  for (const auto& [k, m] : latest) {
-    StatusRow r;
-    r.machine = m.machine();
-    r.host = m.host();
-    r.process = m.process();
-    r.pid = m.pid();
-    r.component = m.name();
-    r.type = m.component_type();
-    r.state = state_name(m.state());
-    r.reason = m.reason();
-    // Under a topic clock the stamp is simulated time: the age is then measured from our reception.
-    const int64_t stamp = m.clock() == pbd::msg::CLOCK_TOPIC ? received_ns[k] : m.stamp_ns();
-    r.age_s = static_cast<double>(now_ns - stamp) * 1e-9;
-    r.clock = m.clock() == pbd::msg::CLOCK_TOPIC ? "topic" : m.clock() == pbd::msg::CLOCK_MANUAL ? "manual" : "system";
-    r.errors = m.errors();
-    r.recoveries = m.recoveries();
-    r.samples_dropped = m.samples_dropped();
-    r.stale_inputs = m.stale_inputs();
-    r.motion_armed = m.motion_armed();
-    r.loop_iterations = m.loop_iterations();
-    r.loop_overruns = m.loop_overruns();
-    r.loop_late_p99_s = m.loop_late_p99_s();
-    r.loop_late_max_s = m.loop_late_max_s();
-    r.period_s = m.period_s();
-    r.stale = m.state() != pbd::msg::LIFECYCLE_FINALIZED && m.period_s() > 0 && r.age_s > 3 * m.period_s();
-    r.restarts = m.restarts();
-    r.samples_in = m.samples_in();
-    r.samples_out = m.samples_out();
-    rows.push_back(r);
-  }
+  for (const auto& [k, m] : latest) rows.push_back(row_of(m.first, m.first.composition(), m.second, now_ns));
+  for (const auto& [k, m] : latest_legacy) rows.push_back(row_of(m.first, "?", m.second, now_ns));
+  std::sort(rows.begin(), rows.end(), [](const StatusRow& a, const StatusRow& b) {
+    return std::tie(a.composition, a.machine, a.process, a.component, a.pid) <
+           std::tie(b.composition, b.machine, b.process, b.component, b.pid);
+  });
   return rows;
 }
 
@@ -250,7 +276,7 @@ std::string status_table(const std::vector<StatusRow>& rows) {
   std::ostringstream o;
   if (rows.empty()) return "no component heartbeats seen\n";
   auto w = [&](size_t n) { return std::setw(static_cast<int>(n)); };
-  o << std::left << w(12) << "MACHINE" << w(16) << "PROCESS" << w(8) << "PID" << w(18) << "COMPONENT" << w(13) << "STATE"
+  o << std::left << w(14) << "COMPOSITION" << w(12) << "MACHINE" << w(16) << "PROCESS" << w(8) << "PID" << w(18) << "COMPONENT" << w(13) << "STATE"
     << w(9) << "AGE" << w(9) << "RESTARTS" << w(9) << "ERR/REC" << w(14) << "IN/OUT/DROP" << w(24) << "LOOP p99/max ms (OVR)"
     << "REASON\n";
   for (const auto& r : rows) {
@@ -266,7 +292,7 @@ std::string status_table(const std::vector<StatusRow>& rows) {
     if (r.motion_armed) state += "+armed";
     std::string reason = r.reason;
     if (r.stale_inputs > 0) reason = std::to_string(r.stale_inputs) + " stale input(s)" + (reason.empty() ? "" : "; " + reason);
-    o << w(12) << r.machine << w(16) << r.process << w(8) << r.pid << w(18) << r.component << w(13) << state << w(9)
+    o << w(14) << r.composition << w(12) << r.machine << w(16) << r.process << w(8) << r.pid << w(18) << r.component << w(13) << state << w(9)
       << age << w(9) << r.restarts << w(9) << (std::to_string(r.errors) + "/" + std::to_string(r.recoveries)) << w(14)
       << (std::to_string(r.samples_in) + "/" + std::to_string(r.samples_out) + "/" + std::to_string(r.samples_dropped))
       << w(24) << loop << reason << "\n";

@@ -209,7 +209,7 @@ struct ProcessHost::Impl {
   std::map<detail::ReaderPort*, ReaderSetup> reader_setup;   // to recreate latched readers on recovery
 
   dds::DataWriter* status_writer = nullptr;
-  pbd::msg::ComponentStatus status_sample;
+  pbd::msg::ComponentHeartbeat status_sample;
   std::string host;
   std::mutex hb_mutex;
   std::condition_variable hb_cv;
@@ -467,7 +467,8 @@ struct ProcessHost::Impl {
     }
     auto& s = status_sample;
     for (auto& c : cores) {
-      s.schema_version(pbd::msg::ComponentStatus_SCHEMA_VERSION);
+      s.schema_version(pbd::msg::ComponentHeartbeat_SCHEMA_VERSION);
+      s.composition(composition.name);
       s.name(c->name());
       s.component_type(c->spec().type);
       s.process(proc->name);
@@ -645,10 +646,10 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
       PortInfo status_port;
       status_port.name = "status";
       status_port.topic = status_topic();
-      status_port.type_name = TopicTraits<pbd::msg::ComponentStatus>::type_name;
+      status_port.type_name = TopicTraits<pbd::msg::ComponentHeartbeat>::type_name;
       status_port.qos = status_qos();
       ComponentSpec::PortBinding b;
-      b.make_type_support = []() -> void* { return new pbd::msg::ComponentStatusPubSubType(); };
+      b.make_type_support = []() -> void* { return new pbd::msg::ComponentHeartbeatPubSubType(); };
       dds::Topic* t = d.topic_for(status_topic(), status_port, b, "process `" + d.proc->name + "` heartbeats");
       d.status_writer = d.publisher->create_datawriter(t, writer_qos(status_qos(), true), nullptr, dds::StatusMask::none());
     }

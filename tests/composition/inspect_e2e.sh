@@ -11,7 +11,7 @@ sleep 3
 topics="$("$pbd" topics --domain 152 --wait 3)" || fail "pbd topics exited with $?"
 echo "$topics"
 grep -Eq '^example/samples +pbd::msg::ExampleSample \(keyed\) +1 +1' <<<"$topics" || fail "pbd topics: example/samples with 1 writer and 1 reader not listed"
-grep -Eq '^system/status +pbd::msg::ComponentStatus' <<<"$topics" || fail "pbd topics: system/status not listed"
+grep -Eq '^system/heartbeat +pbd::msg::ComponentHeartbeat' <<<"$topics" || fail "pbd topics: system/heartbeat not listed"
 echo_out="$(timeout 30 "$pbd" echo example/samples --domain 152 --count 2 --wait 10)" || fail "pbd echo exited with $?"
 echo "$echo_out"
 [[ "$(grep -c '^--- example/samples #' <<<"$echo_out")" == 2 ]] || fail "pbd echo: expected 2 samples"

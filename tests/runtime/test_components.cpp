@@ -236,18 +236,18 @@ WriteResult TestTalker::latch(uint64_t seq) {
 
 void StatusProbe::declare(Declare<StatusProbe>& d) {
   d.type("test_status_probe", "Collects heartbeats (runtime tests)")
-      .read("status", &StatusProbe::in_, "system/status", status_qos(), "heartbeats")
+      .read("status", &StatusProbe::in_, status_topic(), status_qos(), "heartbeats")
       .when_inactive();
 }
 
 void StatusProbe::on_configure() {
-  in_.on_sample([this](const msg::ComponentStatus& s, const SampleInfo&) {
+  in_.on_sample([this](const msg::ComponentHeartbeat& s, const SampleInfo&) {
     std::lock_guard<std::mutex> lock(mutex_);
     last_[s.name()] = s;
   });
 }
 
-bool StatusProbe::get(const std::string& component, msg::ComponentStatus& out) const {
+bool StatusProbe::get(const std::string& component, msg::ComponentHeartbeat& out) const {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = last_.find(component);
   if (it == last_.end()) {

@@ -135,17 +135,17 @@ private:
   std::mutex mutex_;
 };
 
-/// Collects the heartbeats of system/status (also while inactive).
+/// Collects the heartbeats of system/heartbeat (also while inactive).
 class StatusProbe : public Component {
 public:
   static void declare(Declare<StatusProbe>& d);
   void on_configure() override;
-  bool get(const std::string& component, msg::ComponentStatus& out) const;
+  bool get(const std::string& component, msg::ComponentHeartbeat& out) const;
 
 private:
-  Input<msg::ComponentStatus> in_;
+  Input<msg::ComponentHeartbeat> in_;
   mutable std::mutex mutex_;
-  std::map<std::string, msg::ComponentStatus> last_;
+  std::map<std::string, msg::ComponentHeartbeat> last_;
 };
 
 /// Polls pred every 2 ms until it holds or timeout passes.

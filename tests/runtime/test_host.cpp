@@ -223,14 +223,14 @@ TEST(Heartbeat, StatusCarriesStateCountersAndIdentity) {
   ASSERT_TRUE(work.start().ok);
   auto* sink = dynamic_cast<examples::ExampleSink*>(work.component("sink"));
   ASSERT_TRUE(wait_until([&] { return sink->summary().complete; }));
-  msg::ComponentStatus s;
+  msg::ComponentHeartbeat s;
   ASSERT_TRUE(wait_until([&] { return status->get("sink", s) && s.samples_in() == 5; })) << s.samples_in();
   EXPECT_EQ(s.component_type(), "example_sink");
   EXPECT_EQ(s.process(), "work");
   EXPECT_EQ(s.machine(), "local");
   EXPECT_EQ(s.pid(), static_cast<int32_t>(::getpid()));
   EXPECT_EQ(s.state(), msg::LIFECYCLE_ACTIVE);
-  EXPECT_EQ(s.schema_version(), msg::ComponentStatus_SCHEMA_VERSION);
+  EXPECT_EQ(s.schema_version(), msg::ComponentHeartbeat_SCHEMA_VERSION);
   EXPECT_GT(s.stamp_ns(), 0);
   ASSERT_TRUE(wait_until([&] { return status->get("source", s) && s.samples_out() == 5; }));
   work.shutdown();

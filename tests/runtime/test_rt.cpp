@@ -195,7 +195,7 @@ TEST(Executor, PostQueueIsBoundedAndPostedTasksNeverRunInError) {
 TEST(Input, BestEffortOverflowIsCountedNeverSilent) {
   // A keep-last-1 best-effort state input of a busy component: its queue holds depth × 8 samples for a
   // keyed type (8 here); when full the newest wins and every sample it replaced is counted as dropped
-  // (input, system/status): nothing is lost without a count.
+  // (input, system/heartbeat): nothing is lost without a count.
   auto comp = make_composition(137, {make_process("p", {make_instance("test_talker", "talker"),
                                                         make_instance("test_probe", "probe")})});
   ProcessHost host(comp, "p", silent());
@@ -587,9 +587,9 @@ TEST(Heartbeat, StatusCarriesClockLoopAndRecoveryFigures) {
   Context& ctx = dynamic_cast<TestProbe*>(host.component("probe"))->context();
   ctx.loop(std::chrono::milliseconds(5), [] {});
   auto* status = dynamic_cast<StatusProbe*>(host.component("status"));
-  msg::ComponentStatus s;
+  msg::ComponentHeartbeat s;
   ASSERT_TRUE(wait_until([&] { return status->get("probe", s) && s.loop_iterations() >= 20; }));
-  EXPECT_EQ(s.schema_version(), msg::ComponentStatus_SCHEMA_VERSION);
+  EXPECT_EQ(s.schema_version(), msg::ComponentHeartbeat_SCHEMA_VERSION);
   EXPECT_EQ(s.clock(), msg::CLOCK_SYSTEM);
   EXPECT_DOUBLE_EQ(s.loop_period_s(), 0.005);
   EXPECT_GT(s.loop_late_max_s(), 0.0);     // measured lateness reaches the heartbeat

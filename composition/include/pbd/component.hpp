@@ -306,7 +306,7 @@ public:
   /// its own thread sleeping with clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC (with the process's
   /// SCHED_FIFO priority when the composition sets one); an iteration that ends past the next deadline
   /// is an overrun and the deadlines it passed are skipped (counted). Under a topic clock it is stepped
-  /// with the published time, every deadline in order. Statistics: loop_stats(), system/status.
+  /// with the published time, every deadline in order. Statistics: loop_stats(), system/heartbeat.
   virtual TimerId loop(std::chrono::nanoseconds period, std::function<void()> fn) = 0;
   virtual LoopStats loop_stats(TimerId id) const = 0;
   /// Cancels a timer, loop or fd watch. After it returns, the callback never runs again (also when

@@ -61,8 +61,10 @@ struct EchoOptions {
 /// exit code (0: got what was asked; 1: timeout or error). Stops early when `stop` becomes true.
 int echo(const Target& target, const EchoOptions& options, std::ostream& out, const std::atomic<bool>& stop);
 
-/// One component's last heartbeat (pbd::msg::ComponentStatus on system/status).
+/// One component's last heartbeat (pbd::msg::ComponentHeartbeat on system/heartbeat, or the
+/// ComponentStatus of an older build on system/status).
 struct StatusRow {
+  std::string composition;            ///< composition name ("?" for a heartbeat of an older build)
   std::string machine;                ///< machine name in the composition
   std::string host;                   ///< operating-system host name
   std::string process;                ///< process name
@@ -88,8 +90,8 @@ struct StatusRow {
   double loop_late_p99_s = 0;         ///< loop lateness, 99th percentile [s]
   double loop_late_max_s = 0;         ///< loop lateness, worst [s]
 };
-/// Listens to system/status for `wait_s` seconds; the newest heartbeat of every component, sorted by
-/// machine, process, component.
+/// Listens to the heartbeats for `wait_s` seconds; the newest heartbeat of every component, sorted by
+/// composition, machine, process, component.
 std::vector<StatusRow> collect_status(const Target& target, double wait_s);
 /// A table of the rows.
 std::string status_table(const std::vector<StatusRow>& rows);

@@ -112,7 +112,7 @@ struct HostOptions {
   LogSink log_sink;                             ///< null: stderr_log_sink
   Logger::Level min_level = Logger::Level::Info; ///< lines below it are dropped
   std::string machine;                          ///< empty: the machine the process is assigned to
-  double heartbeat_period_s = 1.0;              ///< period of system/status heartbeats [s] (also on every change)
+  double heartbeat_period_s = 1.0;              ///< period of system/heartbeat heartbeats [s] (also on every change)
   bool load_plugins = true;                     ///< dlopen the composition's plugins before resolving types
   uint32_t restarts = 0;                        ///< restarts so far (reported in heartbeats; set by the launcher)
   /// Called (from a runtime thread) when the process should exit non-zero: a component failed under
@@ -146,10 +146,14 @@ struct ComponentStatusView {
   LoopStats loop;                               ///< the component's (first) fixed-rate loop, if any
 };
 
-/// The QoS of topic `system/status` (reliable, transient-local, keep-last 1 per component).
+/// The QoS of the heartbeat topic (reliable, transient-local, keep-last 1 per component).
 QosSpec status_qos();
-/// The topic of the component heartbeats.
-inline const char* status_topic() { return "system/status"; }
+/// The topic of the component heartbeats (pbd::msg::ComponentHeartbeat, keyed by composition, host,
+/// machine, process and component).
+inline const char* status_topic() { return "system/heartbeat"; }
+/// Where builds before ComponentHeartbeat published pbd::msg::ComponentStatus (keyed by the component name
+/// alone); `pbd status` still reads it, so peers of older builds show.
+inline const char* legacy_status_topic() { return "system/status"; }
 
 /// Loads the composition's XML QoS file into the DomainParticipantFactory (once per file and process);
 /// throws ConfigError naming the file when Fast DDS refuses it. Called by make_participant_qos.

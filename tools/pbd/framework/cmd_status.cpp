@@ -1,4 +1,5 @@
-// pbd status — the heartbeat of every component on the domain (pbd::msg::ComponentStatus on system/status).
+// pbd status — the heartbeat of every component on the domain (pbd::msg::ComponentHeartbeat on system/heartbeat;
+// pbd::msg::ComponentStatus on system/status from older builds).
 #include "common.hpp"
 
 namespace {
