@@ -25,6 +25,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 
 extern char** environ;
@@ -309,6 +310,11 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
     ReadySpec spec;
   };
   std::vector<ReadyCheck> checks;
+  // Readiness matters (and its timeout applies) only for processes that others here depend on.
+  std::set<std::string> awaited;
+  for (const ProcessSpec* p : mine) {
+    for (const auto& d : p->depends_on) awaited.insert(d);
+  }
   for (const ProcessSpec* p : mine) {
     SupervisedProcess sp;
     sp.name = p->name;
@@ -321,11 +327,11 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
     std::vector<std::string> env{"PBD_MACHINE=" + p->machine, "PBD_PROCESS=" + p->name};
     if (p->is_command()) {
       for (const auto& [k, v] : p->env) env.push_back(k + "=" + v);
-      sp.wait_ready = p->ready.tcp_port > 0 || !p->ready.topic.empty();
+      sp.wait_ready = awaited.count(p->name) && (p->ready.tcp_port > 0 || !p->ready.topic.empty());
       if (sp.wait_ready) checks.push_back({procs.size(), p->ready});
       children.push_back({p->command, env, p->name, p->cwd, false});
     } else {
-      sp.wait_ready = true;   // its container reports when its components are configured
+      sp.wait_ready = awaited.count(p->name) > 0;   // its container reports when its components are configured
       children.push_back({container_command(exe, c.embedded ? std::string() : c.file, p->name), env, p->name, "", true});
     }
     procs.push_back(sp);
