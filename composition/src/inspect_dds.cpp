@@ -116,6 +116,7 @@ int echo(const Target& target, const EchoOptions& o, std::ostream& out, const st
   std::unique_ptr<raw::Domain> d;
   try {
     d = std::make_unique<raw::Domain>(target.composition, target.machine, "pbd-echo");
+    d->set_key_function(raw::cdr_key_function());   // keyed writers of other vendors send no key hash
   } catch (const ConfigError& e) {
     std::cerr << "pbd echo: " << e.what() << "\n";
     return 1;

@@ -94,10 +94,11 @@ Qos qos_of(const Q& q, bool writer) {
   return o;
 }
 
-/// The sample as the TopicDataType sees it.
-struct Payload {
-  Sample* s = nullptr;
-};
+/// The instance of keyed samples whose key could not be computed.
+const KeyHash& unknown_key() {
+  static const KeyHash k{'p', 'b', 'd', ':', 'n', 'o', '-', 'k', 'e', 'y', 0, 0, 0, 0, 0, 1};
+  return k;
+}
 
 /// A TopicDataType that knows no layout: registered under the remote type name, it copies the bytes.
 class RawType : public fdds::TopicDataType {
@@ -128,7 +129,10 @@ public:
   }
   void* createData() override { return new Sample(); }
   void deleteData(void* data) override { delete static_cast<Sample*>(data); }
-  /// The instance: the sample's own key (a replayed sample), else computed from the bytes.
+  /// The instance: the sample's own key (a replayed sample), else computed from the bytes. Fast DDS asks
+  /// for it when a keyed sample arrives without a key hash inline (another vendor's writer); a sample
+  /// whose key cannot be computed goes to one marker instance (reported as has_key == false) rather
+  /// than being left without an instance in the reader's history.
   bool getKey(void* data, rtps::InstanceHandle_t* handle, bool) override {
     if (!m_isGetKeyDefined) return false;
     auto* s = static_cast<Sample*>(data);
@@ -136,7 +140,7 @@ public:
     if (s->has_key) {
       k = s->key;
     } else if (!key_fn_ || !key_fn_(getName(), s->cdr.data(), s->cdr.size(), k)) {
-      return false;
+      k = unknown_key();
     }
     std::memcpy(handle->value, k.data(), 16);
     return true;
@@ -188,6 +192,7 @@ bool Reader::take(Sample& out) {
   if (!info.valid_data) out.cdr.clear();
   out.has_key = impl_->keyed && info.instance_handle.isDefined();
   if (out.has_key) std::memcpy(out.key.data(), info.instance_handle.value, 16);
+  if (out.has_key && out.key == unknown_key()) out.has_key = false;
   out.source_time_ns = ns_of(info.source_timestamp);
   out.reception_time_ns = ns_of(info.reception_timestamp);
   out.writer = guid_text(rtps::iHandle2GUID(info.publication_handle));
@@ -307,7 +312,7 @@ struct Domain::Impl : public fdds::DomainParticipantListener {
   };
   std::map<std::string, TopicEntry> topics;
   std::map<std::string, std::pair<bool, int>> types;   // type → keyed, users
-  KeyFunction key_fn;
+  KeyFunction key_fn = cdr_key_function();   // the contract's types; set_key_function replaces it
 
   void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
     const bool gone = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
@@ -610,7 +615,6 @@ std::unique_ptr<Reader> Domain::reader(const std::string& topic, const std::stri
   apply(rq, qos, depth);
   rq.type_consistency().representation = representation_policy(qos);
   rq.deadline().period = eprosima::fastrtps::c_TimeInfinite;   // a reader asks for no deadline: matches any offer
-  if (keyed) rq.expects_inline_qos(true);   // the Debian build aborts on keyed raw readers otherwise
   ri->r = ri->sub ? ri->sub->create_datareader(t, rq) : nullptr;
   if (!ri->r) {
     if (ri->sub) impl_->p->delete_subscriber(ri->sub);

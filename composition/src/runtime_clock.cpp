@@ -164,16 +164,13 @@ dds::DataWriterQos clock_writer_qos() {
   return q;
 }
 
-dds::DataReaderQos clock_reader_qos(bool keyed) {
+dds::DataReaderQos clock_reader_qos() {
   dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
   q.data_sharing().off();
-  if (keyed) {
-    q.expects_inline_qos(true);   // Fast DDS 2.9 (Debian) asserts on keyed readers without it
-  }
   return q;
 }
 
@@ -211,7 +208,7 @@ struct ClockEndpoints {
     subscriber = p->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT, nullptr, dds::StatusMask::none());
     listener = std::make_unique<WakeListener>(std::move(on_data));
     writer = publisher ? publisher->create_datawriter(write, clock_writer_qos(), nullptr, dds::StatusMask::none()) : nullptr;
-    reader = subscriber ? subscriber->create_datareader(read, clock_reader_qos(true), listener.get(),
+    reader = subscriber ? subscriber->create_datareader(read, clock_reader_qos(), listener.get(),
                                                         dds::StatusMask::data_available())
                         : nullptr;
     if (!writer || !reader) {

@@ -281,9 +281,6 @@ struct ProcessHost::Impl {
           throw ConfigError(who + ": no data reader profile `" + profile->second + "` in QoS file `" +
                             composition.dds.qos_file + "`");
         }
-        if (b.keyed) {
-          q.expects_inline_qos(true);   // Fast DDS 2.9 (Debian) asserts on keyed readers without it
-        }
         detail::InputBase* input = b.input(core.component());
         detail::ReaderPort::Effective eff;   // from the QoS in force (an XML profile may change it)
         eff.reliable = q.reliability().kind == dds::RELIABLE_RELIABILITY_QOS;

@@ -47,7 +47,6 @@ fdds::DataReaderQos reader_qos(fdds::Subscriber* sub) {
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
   q.data_sharing().off();
-  q.expects_inline_qos(true);   // keyed topics (see docs/fastdds_notes.md), as the runtime's readers
   return q;
 }
 

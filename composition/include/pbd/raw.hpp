@@ -77,6 +77,10 @@ struct Sample {
 /// vendors need not). Returns false when it cannot (the sample is then refused by Fast DDS).
 using KeyFunction = std::function<bool(const std::string& type, const uint8_t* cdr, size_t size, KeyHash& key)>;
 
+/// Key hashes of the IDL contract's keyed types (the IDL text embedded in this build, decoded with
+/// pbd::idl_introspect), equal to those Fast DDS's generated types compute; false for other types.
+KeyFunction cdr_key_function();
+
 /// A reader of raw samples. Not copyable; destroying it deletes the DDS reader.
 class Reader {
 public:
@@ -123,6 +127,7 @@ private:
 };
 
 /// A participant's view of a domain: discovery (endpoints of other participants) and raw endpoints.
+/// Its readers and writers must be destroyed before it.
 class Domain {
 public:
   /// Joins the composition's domain (its discovery mode; `introspection`: a discovery-server client is a
@@ -162,6 +167,8 @@ public:
   std::unique_ptr<Writer> writer(const std::string& topic, const std::string& type, bool keyed, const Qos& qos,
                                  int depth = 100);
   /// Computes key hashes of keyed samples that arrive without one (see KeyFunction); set before readers.
+  /// Default: cdr_key_function() (the types of this build's IDL contract). A keyed sample whose key
+  /// cannot be computed is still delivered, with has_key == false.
   void set_key_function(KeyFunction f);
 
   eprosima::fastdds::dds::DomainParticipant* participant();
