@@ -354,7 +354,8 @@ private:
 };
 
 void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML::Node>& later) {
-  static const std::vector<std::string> allowed{"domain", "discovery", "server", "qos", "lease_announcement_s"};
+  static const std::vector<std::string> allowed{"domain", "discovery", "server", "qos", "lease_announcement_s",
+                                                "transport"};
   c.dds.where = ref(e.key_node, "dds");
   for (const auto& d : entries(e.value, e.key_node, "dds", &allowed)) {
     const std::string key = "dds." + d.key;
@@ -395,6 +396,34 @@ void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML
           profiles_ = qos::parse_profiles(c.dds.qos_file);
           for (const auto& msg : profiles_.errors) error(at(d), key, "QoS file " + msg);
           qos_profiles_.insert(profiles_.names.begin(), profiles_.names.end());
+        }
+      }
+    } else if (d.key == "transport") {
+      static const std::vector<std::string> tallowed{"shm_segment_bytes", "socket_buffer_bytes", "async_publishing"};
+      for (const auto& t : entries(d.value, d.key_node, key, &tallowed)) {
+        const std::string tkey = key + "." + t.key;
+        int64_t v = 0;
+        if (t.key == "shm_segment_bytes") {
+          if (get_int(t, tkey, 65536, int64_t{1} << 31, v)) c.dds.transport.shm_segment_bytes = v;
+        } else if (t.key == "socket_buffer_bytes") {
+          if (get_int(t, tkey, 65536, int64_t{1} << 30, v)) c.dds.transport.socket_buffer_bytes = v;
+        } else {
+          // async_publishing: true | { bytes_per_period: N, period_ms: M }
+          bool b = false;
+          if (t.value.IsScalar() && parse_bool(t.value, b)) {
+            c.dds.transport.async_publishing = b;
+            continue;
+          }
+          static const std::vector<std::string> aallowed{"bytes_per_period", "period_ms"};
+          c.dds.transport.async_publishing = true;
+          for (const auto& a : entries(t.value, t.key_node, tkey, &aallowed)) {
+            const std::string akey = tkey + "." + a.key;
+            if (a.key == "bytes_per_period") {
+              if (get_int(a, akey, 1024, int64_t{1} << 31, v)) c.dds.transport.flow_bytes_per_period = v;
+            } else if (get_int(a, akey, 1, 10000, v)) {
+              c.dds.transport.flow_period_ms = v;
+            }
+          }
         }
       }
     } else if (d.key == "lease_announcement_s") {

@@ -313,6 +313,7 @@ struct Domain::Impl : public fdds::DomainParticipantListener {
   std::map<std::string, TopicEntry> topics;
   std::map<std::string, std::pair<bool, int>> types;   // type → keyed, users
   KeyFunction key_fn = cdr_key_function();   // the contract's types; set_key_function replaces it
+  bool async_publishing = false;             // the composition's dds.transport.async_publishing
 
   void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
     const bool gone = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
@@ -454,6 +455,7 @@ Domain::Domain(const Composition& composition, const std::string& machine, const
                       " (Fast DDS refused the participant `" + participant_name + "`)");
   }
   impl_->owned = true;
+  impl_->async_publishing = composition.dds.transport.async_publishing;
   impl_->own_prefix = impl_->p->guid().guidPrefix;
   impl_->start_events();
 }
@@ -645,6 +647,10 @@ std::unique_ptr<Writer> Domain::writer(const std::string& topic, const std::stri
   wq.ownership_strength().value = static_cast<uint32_t>(std::max(qos.ownership_strength, 0));
   wq.lifespan().duration = duration(qos.lifespan_s);
   wq.data_sharing().off();
+  if (impl_->async_publishing) {
+    wq.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
+    wq.publish_mode().flow_controller_name = flow_controller_name();
+  }
   wi->w = wi->pub ? wi->pub->create_datawriter(t, wq) : nullptr;
   if (!wi->w) {
     if (wi->pub) impl_->p->delete_publisher(wi->pub);

@@ -308,6 +308,10 @@ struct ProcessHost::Impl {
           throw ConfigError(who + ": no data writer profile `" + profile->second + "` in QoS file `" +
                             composition.dds.qos_file + "`");
         }
+        if (composition.dds.transport.async_publishing) {   // through the participant's flow controller
+          q.publish_mode().kind = dds::ASYNCHRONOUS_PUBLISH_MODE;
+          q.publish_mode().flow_controller_name = flow_controller_name();
+        }
         auto wp = std::make_unique<detail::WriterPort>(core, topic_name, port);
         dds::DataWriter* w = publisher->create_datawriter(topic, q, nullptr, dds::StatusMask::none());
         if (!w) {

@@ -5,6 +5,9 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <set>
@@ -98,6 +101,28 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
 
   if (participant_id >= 0) {
     qos.wire_protocol().participant_id = participant_id;
+  }
+  // Transport settings for large samples: shared memory and UDPv4 with the composition's sizes.
+  const TransportSpec& ts = composition.dds.transport;
+  if (ts.custom()) {
+    auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+    if (ts.shm_segment_bytes > 0) shm->segment_size(static_cast<uint32_t>(ts.shm_segment_bytes));
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    if (ts.socket_buffer_bytes > 0) {
+      udp->sendBufferSize = static_cast<uint32_t>(ts.socket_buffer_bytes);
+      udp->receiveBufferSize = static_cast<uint32_t>(ts.socket_buffer_bytes);
+    }
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.clear();
+    qos.transport().user_transports.push_back(shm);
+    qos.transport().user_transports.push_back(udp);
+  }
+  if (ts.async_publishing) {
+    auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
+    fc->name = flow_controller_name();
+    fc->max_bytes_per_period = static_cast<int32_t>(ts.flow_bytes_per_period);
+    fc->period_ms = static_cast<uint64_t>(ts.flow_period_ms);
+    qos.flow_controllers().push_back(fc);
   }
   switch (composition.dds.discovery) {
     case DiscoveryMode::Multicast:

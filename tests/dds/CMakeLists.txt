@@ -1,10 +1,10 @@
 # DDS-level tests: raw topics and discovery (pbd::raw), foreign DDS peers, large frames. DDS domains 60..89
-# (60..63: raw topics, 64: QoS profiles, 65: heartbeats of two compositions, 66..69: Cyclone DDS interop).
+# (60..63: raw topics, 64: QoS profiles, 65: heartbeats of two compositions, 66..69: Cyclone DDS interop, 70..79: large frames).
 if(NOT TARGET pbd::runtime)
   return()
 endif()
 pbd_add_gtest(dds_tests
-  SOURCES test_raw.cpp test_qos_profiles.cpp test_heartbeat.cpp test_cyclone.cpp
+  SOURCES test_raw.cpp test_qos_profiles.cpp test_heartbeat.cpp test_cyclone.cpp test_large.cpp
   LIBS pbd::runtime pbd::components_builtin
   LABELS dds)
 # test_qos_profiles.cpp checks the validator's internal QoS reader (composition/src/qos_profiles.hpp).

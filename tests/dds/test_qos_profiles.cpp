@@ -22,7 +22,7 @@ double secs(const eprosima::fastrtps::Duration_t& d) {
 }
 
 TEST(QosProfiles, AgreeWithFastDdsOnEveryEndpointProfile) {
-  for (const std::string file : {std::string(PBD_SOURCE_DIR "/config/qos/pbdds.xml"),
+  for (const std::string& file : {std::string(PBD_SOURCE_DIR "/config/qos/pbdds.xml"),
                                  std::string(PBD_SOURCE_DIR "/tests/composition/bad/qos_conflict.xml")}) {
     SCOPED_TRACE(file);
     const qos::ProfileFile pf = qos::parse_profiles(file);

@@ -26,6 +26,17 @@ enum class DiscoveryMode {
   Server          ///< a Fast DDS discovery server, started by the launcher on `server_machine`
 };
 
+/// Participant transport settings (`dds.transport`), for large samples (depth frames): 0 keeps Fast DDS's
+/// default. Any of them set replaces the built-in transports by shared memory + UDPv4 with these sizes.
+struct TransportSpec {
+  int64_t shm_segment_bytes = 0;        ///< shared-memory segment per participant (Fast DDS default 512 KiB) [bytes]
+  int64_t socket_buffer_bytes = 0;      ///< UDP send and receive socket buffers (capped by net.core.[rw]mem_max) [bytes]
+  bool async_publishing = false;        ///< every writer publishes asynchronously through the flow controller
+  int64_t flow_bytes_per_period = 0;    ///< async: at most this many bytes per period (0: unlimited) [bytes]
+  int64_t flow_period_ms = 100;         ///< async: the flow controller's period [ms]
+  bool custom() const { return shm_segment_bytes > 0 || socket_buffer_bytes > 0; }
+};
+
 struct DdsSpec {
   int domain = 0;                       ///< DDS domain id, 0..232
   DiscoveryMode discovery = DiscoveryMode::Multicast;
@@ -33,6 +44,7 @@ struct DdsSpec {
   int server_port = 11811;              ///< Server mode: UDP port of the server
   std::string qos_file;                 ///< Fast DDS XML profiles file (resolved path), may be empty
   double lease_announcement_s = 0.5;    ///< participant announcement period (fast discovery)
+  TransportSpec transport;              ///< shared-memory segment, socket buffers, asynchronous publishing
   SourceRef where;                      ///< where `dds:` was written
 };
 

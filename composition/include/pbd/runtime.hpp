@@ -172,6 +172,9 @@ eprosima::fastdds::dds::DomainParticipantQos make_participant_qos(const Composit
                                                                   bool introspection = false,
                                                                   int participant_id = -1);
 
+/// Name of the flow controller make_participant_qos adds for `dds.transport.async_publishing`.
+inline const char* flow_controller_name() { return "pbd.flow"; }
+
 /// Creates the participant with make_participant_qos (throws ConfigError when Fast DDS refuses).
 eprosima::fastdds::dds::DomainParticipant* create_participant(const Composition& composition,
                                                               const std::string& machine,
