@@ -1,7 +1,8 @@
-// pbd — live inspection of a DDS domain: topics from discovery, type-agnostic echo (raw bytes under the
-// remote type name), component heartbeats on system/status.
+// pbd — live inspection of a DDS domain: topics from discovery, type-agnostic echo (both on pbd::raw, the
+// raw topics and discovery API), component heartbeats on system/heartbeat (and system/status of older builds).
 #include <pbd/composition_loader.hpp>
 #include <pbd/inspect.hpp>
+#include <pbd/raw.hpp>
 #include <pbd/runtime.hpp>
 
 #include <pbd/msg/System.h>
@@ -28,6 +29,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace fdds = ::eprosima::fastdds::dds;
 namespace rtps = ::eprosima::fastrtps::rtps;
@@ -62,128 +64,7 @@ Target composition_target(const std::string& file, const std::string& machine) {
 
 namespace {
 
-/// What discovery has told us so far (filled on Fast DDS threads, read by the caller).
-class Discovery : public fdds::DomainParticipantListener {
-public:
-  struct Endpoint {
-    std::string topic, type;   // names
-    bool writer = false;       // writer or reader
-    bool keyed = false;        // WITH_KEY
-    bool reliable = false;     // writer's reliability
-    bool transient_local = false;   // writer's durability (or stronger)
-  };
-
-  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
-    const bool gone = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
-    Endpoint e;
-    e.topic = info.info.topicName().to_string();
-    e.type = info.info.typeName().to_string();
-    e.writer = true;
-    e.keyed = info.info.topicKind() == rtps::WITH_KEY;
-    e.reliable = info.info.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
-    e.transient_local = info.info.m_qos.m_durability.kind != fdds::VOLATILE_DURABILITY_QOS;
-    update(info.info.guid(), e, gone);
-  }
-  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
-    const bool gone = info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER;
-    Endpoint e;
-    e.topic = info.info.topicName().to_string();
-    e.type = info.info.typeName().to_string();
-    e.writer = false;
-    e.keyed = info.info.topicKind() == rtps::WITH_KEY;
-    update(info.info.guid(), e, gone);
-  }
-
-  std::map<rtps::GUID_t, Endpoint> snapshot() const {
-    std::lock_guard<std::mutex> l(mutex_);
-    return endpoints_;
-  }
-  /// Waits until a writer of `topic` is known (or the deadline); returns it.
-  bool wait_writer(const std::string& topic, std::chrono::steady_clock::time_point deadline, bool forever,
-                   const std::atomic<bool>& stop, Endpoint& out) {
-    std::unique_lock<std::mutex> l(mutex_);
-    for (;;) {
-      for (const auto& [g, e] : endpoints_) {
-        if (e.writer && e.topic == topic) {
-          out = e;
-          return true;
-        }
-      }
-      if (stop || (!forever && std::chrono::steady_clock::now() >= deadline)) return false;
-      cv_.wait_for(l, std::chrono::milliseconds(100));
-    }
-  }
-  rtps::GuidPrefix_t own_prefix;   ///< our participant's endpoints are not reported
-
-private:
-  void update(const rtps::GUID_t& g, const Endpoint& e, bool gone) {
-    if (g.guidPrefix == own_prefix) return;
-    std::lock_guard<std::mutex> l(mutex_);
-    if (gone) endpoints_.erase(g);
-    else endpoints_[g] = e;
-    cv_.notify_all();
-  }
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  std::map<rtps::GUID_t, Endpoint> endpoints_;
-};
-
-/// A participant on the target's domain with the discovery listener (deleted with everything it made).
-class Session {
-public:
-  Session(const Target& t, const std::string& name) {
-    const auto qos = make_participant_qos(t.composition, t.machine, name, /*introspection=*/true);
-    p_ = fdds::DomainParticipantFactory::get_instance()->create_participant(t.composition.dds.domain, qos, &disc_,
-                                                                          fdds::StatusMask::none());
-    if (!p_) throw ConfigError("cannot join DDS " + t.describe() + " (Fast DDS refused the participant)");
-    disc_.own_prefix = p_->guid().guidPrefix;
-  }
-  ~Session() {
-    p_->set_listener(nullptr);
-    p_->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(p_);
-  }
-  Session(const Session&) = delete;
-  Session& operator=(const Session&) = delete;
-  fdds::DomainParticipant* p() { return p_; }
-  Discovery& discovery() { return disc_; }
-
-private:
-  Discovery disc_;
-  fdds::DomainParticipant* p_ = nullptr;
-};
-
-/// A sample as the serialized payload, encapsulation header included (what pbd::idl::decode takes).
 using RawSample = std::vector<uint8_t>;
-
-/// A TopicDataType that knows no layout: registered under the remote type name, it copies the bytes.
-class RawType : public fdds::TopicDataType {
-public:
-  RawType(const std::string& name, bool keyed) {
-    setName(name.c_str());
-    m_typeSize = 4096;              // initial payload size; bigger samples grow the buffer
-    m_isGetKeyDefined = keyed;      // the topic kind must match the writer's
-    auto_fill_type_object(false);   // match on the type name only
-    auto_fill_type_information(false);
-  }
-  bool serialize(void* data, rtps::SerializedPayload_t* payload) override {
-    const auto& v = *static_cast<RawSample*>(data);
-    if (payload->max_size < v.size()) payload->reserve(static_cast<uint32_t>(v.size()));
-    std::copy(v.begin(), v.end(), payload->data);
-    payload->length = static_cast<uint32_t>(v.size());
-    return true;
-  }
-  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
-    static_cast<RawSample*>(data)->assign(payload->data, payload->data + payload->length);
-    return true;
-  }
-  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] { return static_cast<uint32_t>(static_cast<RawSample*>(data)->size()); };
-  }
-  void* createData() override { return new RawSample(); }
-  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
-  bool getKey(void*, rtps::InstanceHandle_t*, bool) override { return false; }   // key hash comes inline
-};
 
 std::string hex(const RawSample& b, size_t max = 256) {
   std::ostringstream o;
@@ -216,10 +97,10 @@ void sleep_s(double s, const std::atomic<bool>* stop = nullptr) {
 }  // namespace
 
 std::vector<SeenTopic> discover_topics(const Target& target, double wait_s) {
-  Session s(target, "pbd-topics");
+  raw::Domain d(target.composition, target.machine, "pbd-topics");
   sleep_s(wait_s);
   std::map<std::string, SeenTopic> topics;
-  for (const auto& [g, e] : s.discovery().snapshot()) {
+  for (const auto& e : d.endpoints()) {
     SeenTopic& t = topics[e.topic];
     t.name = e.topic;
     if (std::find(t.types.begin(), t.types.end(), e.type) == t.types.end()) t.types.push_back(e.type);
@@ -232,68 +113,58 @@ std::vector<SeenTopic> discover_topics(const Target& target, double wait_s) {
 }
 
 int echo(const Target& target, const EchoOptions& o, std::ostream& out, const std::atomic<bool>& stop) {
-  Session s(target, "pbd-echo");
-  const auto start = std::chrono::steady_clock::now();
-  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.wait_s));
-  Discovery::Endpoint w;
-  if (!s.discovery().wait_writer(o.topic, deadline, o.wait_s <= 0, stop, w)) {
+  std::unique_ptr<raw::Domain> d;
+  try {
+    d = std::make_unique<raw::Domain>(target.composition, target.machine, "pbd-echo");
+    d->set_key_function(raw::cdr_key_function());   // keyed writers of other vendors send no key hash
+  } catch (const ConfigError& e) {
+    std::cerr << "pbd echo: " << e.what() << "\n";
+    return 1;
+  }
+  const auto timeout = o.wait_s > 0 ? std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(o.wait_s))
+                                    : std::chrono::nanoseconds(-1);
+  const auto w = d->wait_writer(o.topic, timeout, &stop);
+  if (!w) {
     if (stop) return 0;
     std::cerr << "pbd echo: no writer of topic `" << o.topic << "` on " << target.describe() << " within " << o.wait_s
               << " s\n";
     return 1;
   }
-  // Registration and reader creation here, on the caller's thread, not in the discovery callback.
-  fdds::TypeSupport type(new RawType(w.type, w.keyed));
-  if (type.register_type(s.p()) != ReturnCode_t::RETCODE_OK) {
-    std::cerr << "pbd echo: cannot register type `" << w.type << "`\n";
+  std::unique_ptr<raw::Reader> reader;
+  try {
+    reader = d->reader(*w);
+  } catch (const ConfigError& e) {
+    std::cerr << "pbd echo: " << e.what() << "\n";
     return 1;
   }
-  fdds::Topic* topic = s.p()->create_topic(o.topic, w.type, fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* sub = topic ? s.p()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
-  if (!sub) {
-    std::cerr << "pbd echo: cannot create topic `" << o.topic << "` of type `" << w.type << "`\n";
-    return 1;
-  }
-  fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
-  rq.reliability().kind = w.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
-  rq.durability().kind = w.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-  rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  rq.history().depth = 100;
-  if (w.keyed) rq.expects_inline_qos(true);   // the Debian build aborts on keyed raw readers otherwise
-  fdds::DataReader* reader = sub->create_datareader(topic, rq);
-  if (!reader) {
-    std::cerr << "pbd echo: cannot create a reader of `" << o.topic << "`\n";
-    return 1;
-  }
-  out << "# topic " << o.topic << " [" << w.type << "]" << (w.keyed ? " keyed" : "") << ", "
-      << (w.reliable ? "reliable" : "best-effort") << (w.transient_local ? " transient-local" : " volatile") << "\n"
+  out << "# topic " << o.topic << " [" << w->type << "]" << (w->keyed ? " keyed" : "") << ", " << w->qos.describe()
+      << "\n"
       << std::flush;
   if (!o.decoder) out << "# no IDL decoder in this build: raw CDR bytes shown\n";
   int64_t n = 0;
-  RawSample sample;
-  fdds::SampleInfo info;
+  raw::Sample sample;
   auto last = std::chrono::steady_clock::now();
   while (!stop && (o.count <= 0 || n < o.count)) {
-    if (reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 200000000))) {
-      while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data) continue;
+    if (reader->wait(std::chrono::milliseconds(200))) {
+      while (reader->take(sample)) {
+        if (sample.kind != raw::Sample::Kind::Data) continue;
         last = std::chrono::steady_clock::now();
         ++n;
-        out << "--- " << o.topic << " #" << n << " (" << sample.size() << " bytes, source time "
-            << info.source_timestamp.seconds() << "." << std::setw(9) << std::setfill('0')
-            << info.source_timestamp.nanosec() << std::setfill(' ') << ")\n";
+        out << "--- " << o.topic << " #" << n << " (" << sample.cdr.size() << " bytes, source time "
+            << sample.source_time_ns / 1'000'000'000 << "." << std::setw(9) << std::setfill('0')
+            << sample.source_time_ns % 1'000'000'000 << std::setfill(' ') << ")\n";
         std::string text;
         if (o.decoder) {
           try {
-            text = o.decoder(w.type, sample);
+            text = o.decoder(w->type, sample.cdr);
           } catch (const std::exception& e) {
-            text = std::string("# cannot decode: ") + e.what() + "\n  " + hex(sample);
+            text = std::string("# cannot decode: ") + e.what() + "\n  " + hex(sample.cdr);
           }
         } else {
-          text = "  " + hex(sample);
+          text = "  " + hex(sample.cdr);
         }
         out << text << (text.empty() || text.back() != '\n' ? "\n" : "") << std::flush;
-        if (o.hex && o.decoder) out << "# bytes:\n  " << hex(sample, SIZE_MAX) << "\n";
+        if (o.hex && o.decoder) out << "# bytes:\n  " << hex(sample.cdr, SIZE_MAX) << "\n";
         if (o.count > 0 && n >= o.count) break;
       }
     }
@@ -305,13 +176,16 @@ int echo(const Target& target, const EchoOptions& o, std::ostream& out, const st
   return 0;
 }
 
-std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
-  Session s(target, "pbd-status");
-  fdds::TypeSupport type(new pbd::msg::ComponentStatusPubSubType());
-  type.register_type(s.p());
-  fdds::Topic* topic = s.p()->create_topic(status_topic(), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* sub = topic ? s.p()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
-  if (!sub) throw ConfigError(std::string("cannot create topic ") + status_topic());
+namespace {
+
+/// A keep-last-1 reader of heartbeats of type T on `topic`.
+template <class PubSub>
+fdds::DataReader* status_reader(fdds::DomainParticipant* p, const char* topic_name) {
+  fdds::TypeSupport type(new PubSub());
+  type.register_type(p);
+  fdds::Topic* topic = p->create_topic(topic_name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* sub = topic ? p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT) : nullptr;
+  if (!sub) throw ConfigError(std::string("cannot create topic ") + topic_name);
   fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
   const QosSpec q = status_qos();
   rq.reliability().kind = q.reliability == QosSpec::Reliability::Reliable ? fdds::RELIABLE_RELIABILITY_QOS
@@ -321,58 +195,81 @@ std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
   rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   rq.history().depth = 1;
   fdds::DataReader* reader = sub->create_datareader(topic, rq);
-  if (!reader) throw ConfigError(std::string("cannot create a reader of ") + status_topic());
-  // The newest heartbeat per (machine, process, component, pid).
-  std::map<std::tuple<std::string, std::string, std::string, int32_t>, pbd::msg::ComponentStatus> latest;
-  std::map<std::tuple<std::string, std::string, std::string, int32_t>, int64_t> received_ns;   // local wall time
+  if (!reader) throw ConfigError(std::string("cannot create a reader of ") + topic_name);
+  return reader;
+}
+
+template <class M>
+StatusRow row_of(const M& m, const std::string& composition, int64_t received_ns, int64_t now_ns) {
+  StatusRow r;
+  r.composition = composition;
+  r.machine = m.machine();
+  r.host = m.host();
+  r.process = m.process();
+  r.pid = m.pid();
+  r.component = m.name();
+  r.type = m.component_type();
+  r.state = state_name(m.state());
+  r.reason = m.reason();
+  // Under a topic clock the stamp is simulated time: the age is then measured from our reception.
+  const int64_t stamp = m.clock() == pbd::msg::CLOCK_TOPIC ? received_ns : m.stamp_ns();
+  r.age_s = static_cast<double>(now_ns - stamp) * 1e-9;
+  r.clock = m.clock() == pbd::msg::CLOCK_TOPIC ? "topic" : m.clock() == pbd::msg::CLOCK_MANUAL ? "manual" : "system";
+  r.errors = m.errors();
+  r.recoveries = m.recoveries();
+  r.samples_dropped = m.samples_dropped();
+  r.stale_inputs = m.stale_inputs();
+  r.motion_armed = m.motion_armed();
+  r.loop_iterations = m.loop_iterations();
+  r.loop_overruns = m.loop_overruns();
+  r.loop_late_p99_s = m.loop_late_p99_s();
+  r.loop_late_max_s = m.loop_late_max_s();
+  r.period_s = m.period_s();
+  r.stale = m.state() != pbd::msg::LIFECYCLE_FINALIZED && m.period_s() > 0 && r.age_s > 3 * m.period_s();
+  r.restarts = m.restarts();
+  r.samples_in = m.samples_in();
+  r.samples_out = m.samples_out();
+  return r;
+}
+
+}  // namespace
+
+std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
+  raw::Domain d(target.composition, target.machine, "pbd-status");
+  fdds::DomainParticipant* p = d.participant();
+  fdds::DataReader* reader = status_reader<pbd::msg::ComponentHeartbeatPubSubType>(p, status_topic());
+  // Peers of builds before ComponentHeartbeat (their composition is not known: shown as "?").
+  fdds::DataReader* legacy = status_reader<pbd::msg::ComponentStatusPubSubType>(p, legacy_status_topic());
+  // The newest heartbeat per (composition, host, machine, process, component, pid).
+  using Key = std::tuple<std::string, std::string, std::string, std::string, std::string, int32_t>;
+  std::map<Key, std::pair<pbd::msg::ComponentHeartbeat, int64_t>> latest;   // and local reception time
+  std::map<Key, std::pair<pbd::msg::ComponentStatus, int64_t>> latest_legacy;
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  pbd::msg::ComponentHeartbeat hb;
   pbd::msg::ComponentStatus st;
   fdds::SampleInfo info;
   do {
     if (reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) {
-      while (reader->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK) {
+      while (reader->take_next_sample(&hb, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
-        const auto key = std::make_tuple(st.machine(), st.process(), st.name(), st.pid());
-        auto& slot = latest[key];
-        if (st.stamp_ns() >= slot.stamp_ns()) {
-          slot = st;
-          received_ns[key] = SystemClock().now_ns();
-        }
+        auto& slot = latest[Key{hb.composition(), hb.host(), hb.machine(), hb.process(), hb.name(), hb.pid()}];
+        if (hb.stamp_ns() >= slot.first.stamp_ns()) slot = {hb, SystemClock().now_ns()};
       }
+    }
+    while (legacy->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      auto& slot = latest_legacy[Key{"?", st.host(), st.machine(), st.process(), st.name(), st.pid()}];
+      if (st.stamp_ns() >= slot.first.stamp_ns()) slot = {st, SystemClock().now_ns()};
     }
   } while (std::chrono::steady_clock::now() < end);
   const int64_t now_ns = SystemClock().now_ns();
   std::vector<StatusRow> rows;
-  for (const auto& [k, m] : latest) {
-    StatusRow r;
-    r.machine = m.machine();
-    r.host = m.host();
-    r.process = m.process();
-    r.pid = m.pid();
-    r.component = m.name();
-    r.type = m.component_type();
-    r.state = state_name(m.state());
-    r.reason = m.reason();
-    // Under a topic clock the stamp is simulated time: the age is then measured from our reception.
-    const int64_t stamp = m.clock() == pbd::msg::CLOCK_TOPIC ? received_ns[k] : m.stamp_ns();
-    r.age_s = static_cast<double>(now_ns - stamp) * 1e-9;
-    r.clock = m.clock() == pbd::msg::CLOCK_TOPIC ? "topic" : m.clock() == pbd::msg::CLOCK_MANUAL ? "manual" : "system";
-    r.errors = m.errors();
-    r.recoveries = m.recoveries();
-    r.samples_dropped = m.samples_dropped();
-    r.stale_inputs = m.stale_inputs();
-    r.motion_armed = m.motion_armed();
-    r.loop_iterations = m.loop_iterations();
-    r.loop_overruns = m.loop_overruns();
-    r.loop_late_p99_s = m.loop_late_p99_s();
-    r.loop_late_max_s = m.loop_late_max_s();
-    r.period_s = m.period_s();
-    r.stale = m.state() != pbd::msg::LIFECYCLE_FINALIZED && m.period_s() > 0 && r.age_s > 3 * m.period_s();
-    r.restarts = m.restarts();
-    r.samples_in = m.samples_in();
-    r.samples_out = m.samples_out();
-    rows.push_back(r);
-  }
+  for (const auto& [k, m] : latest) rows.push_back(row_of(m.first, m.first.composition(), m.second, now_ns));
+  for (const auto& [k, m] : latest_legacy) rows.push_back(row_of(m.first, "?", m.second, now_ns));
+  std::sort(rows.begin(), rows.end(), [](const StatusRow& a, const StatusRow& b) {
+    return std::tie(a.composition, a.machine, a.process, a.component, a.pid) <
+           std::tie(b.composition, b.machine, b.process, b.component, b.pid);
+  });
   return rows;
 }
 
@@ -380,7 +277,7 @@ std::string status_table(const std::vector<StatusRow>& rows) {
   std::ostringstream o;
   if (rows.empty()) return "no component heartbeats seen\n";
   auto w = [&](size_t n) { return std::setw(static_cast<int>(n)); };
-  o << std::left << w(12) << "MACHINE" << w(16) << "PROCESS" << w(8) << "PID" << w(18) << "COMPONENT" << w(13) << "STATE"
+  o << std::left << w(14) << "COMPOSITION" << w(12) << "MACHINE" << w(16) << "PROCESS" << w(8) << "PID" << w(18) << "COMPONENT" << w(13) << "STATE"
     << w(9) << "AGE" << w(9) << "RESTARTS" << w(9) << "ERR/REC" << w(14) << "IN/OUT/DROP" << w(24) << "LOOP p99/max ms (OVR)"
     << "REASON\n";
   for (const auto& r : rows) {
@@ -396,7 +293,7 @@ std::string status_table(const std::vector<StatusRow>& rows) {
     if (r.motion_armed) state += "+armed";
     std::string reason = r.reason;
     if (r.stale_inputs > 0) reason = std::to_string(r.stale_inputs) + " stale input(s)" + (reason.empty() ? "" : "; " + reason);
-    o << w(12) << r.machine << w(16) << r.process << w(8) << r.pid << w(18) << r.component << w(13) << state << w(9)
+    o << w(14) << r.composition << w(12) << r.machine << w(16) << r.process << w(8) << r.pid << w(18) << r.component << w(13) << state << w(9)
       << age << w(9) << r.restarts << w(9) << (std::to_string(r.errors) + "/" + std::to_string(r.recoveries)) << w(14)
       << (std::to_string(r.samples_in) + "/" + std::to_string(r.samples_out) + "/" + std::to_string(r.samples_dropped))
       << w(24) << loop << reason << "\n";

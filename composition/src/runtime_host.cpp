@@ -209,7 +209,7 @@ struct ProcessHost::Impl {
   std::map<detail::ReaderPort*, ReaderSetup> reader_setup;   // to recreate latched readers on recovery
 
   dds::DataWriter* status_writer = nullptr;
-  pbd::msg::ComponentStatus status_sample;
+  pbd::msg::ComponentHeartbeat status_sample;
   std::string host;
   std::mutex hb_mutex;
   std::condition_variable hb_cv;
@@ -281,9 +281,6 @@ struct ProcessHost::Impl {
           throw ConfigError(who + ": no data reader profile `" + profile->second + "` in QoS file `" +
                             composition.dds.qos_file + "`");
         }
-        if (b.keyed) {
-          q.expects_inline_qos(true);   // Fast DDS 2.9 (Debian) asserts on keyed readers without it
-        }
         detail::InputBase* input = b.input(core.component());
         detail::ReaderPort::Effective eff;   // from the QoS in force (an XML profile may change it)
         eff.reliable = q.reliability().kind == dds::RELIABLE_RELIABILITY_QOS;
@@ -310,6 +307,10 @@ struct ProcessHost::Impl {
             publisher->get_datawriter_qos_from_profile(profile->second, q) != ReturnCode_t::RETCODE_OK) {
           throw ConfigError(who + ": no data writer profile `" + profile->second + "` in QoS file `" +
                             composition.dds.qos_file + "`");
+        }
+        if (composition.dds.transport.async_publishing) {   // through the participant's flow controller
+          q.publish_mode().kind = dds::ASYNCHRONOUS_PUBLISH_MODE;
+          q.publish_mode().flow_controller_name = flow_controller_name();
         }
         auto wp = std::make_unique<detail::WriterPort>(core, topic_name, port);
         dds::DataWriter* w = publisher->create_datawriter(topic, q, nullptr, dds::StatusMask::none());
@@ -467,7 +468,8 @@ struct ProcessHost::Impl {
     }
     auto& s = status_sample;
     for (auto& c : cores) {
-      s.schema_version(pbd::msg::ComponentStatus_SCHEMA_VERSION);
+      s.schema_version(pbd::msg::ComponentHeartbeat_SCHEMA_VERSION);
+      s.composition(composition.name);
       s.name(c->name());
       s.component_type(c->spec().type);
       s.process(proc->name);
@@ -650,10 +652,10 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
       PortInfo status_port;
       status_port.name = "status";
       status_port.topic = status_topic();
-      status_port.type_name = TopicTraits<pbd::msg::ComponentStatus>::type_name;
+      status_port.type_name = TopicTraits<pbd::msg::ComponentHeartbeat>::type_name;
       status_port.qos = status_qos();
       ComponentSpec::PortBinding b;
-      b.make_type_support = []() -> void* { return new pbd::msg::ComponentStatusPubSubType(); };
+      b.make_type_support = []() -> void* { return new pbd::msg::ComponentHeartbeatPubSubType(); };
       dds::Topic* t = d.topic_for(status_topic(), status_port, b, "process `" + d.proc->name + "` heartbeats");
       d.status_writer = d.publisher->create_datawriter(t, writer_qos(status_qos(), true), nullptr, dds::StatusMask::none());
     }

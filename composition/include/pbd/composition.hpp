@@ -26,6 +26,17 @@ enum class DiscoveryMode {
   Server          ///< a Fast DDS discovery server, started by the launcher on `server_machine`
 };
 
+/// Participant transport settings (`dds.transport`), for large samples (depth frames): 0 keeps Fast DDS's
+/// default. Any of them set replaces the built-in transports by shared memory + UDPv4 with these sizes.
+struct TransportSpec {
+  int64_t shm_segment_bytes = 0;        ///< shared-memory segment per participant (Fast DDS default 512 KiB) [bytes]
+  int64_t socket_buffer_bytes = 0;      ///< UDP send and receive socket buffers (capped by net.core.[rw]mem_max) [bytes]
+  bool async_publishing = false;        ///< every writer publishes asynchronously through the flow controller
+  int64_t flow_bytes_per_period = 0;    ///< async: at most this many bytes per period (0: unlimited) [bytes]
+  int64_t flow_period_ms = 100;         ///< async: the flow controller's period [ms]
+  bool custom() const { return shm_segment_bytes > 0 || socket_buffer_bytes > 0; }
+};
+
 struct DdsSpec {
   int domain = 0;                       ///< DDS domain id, 0..232
   DiscoveryMode discovery = DiscoveryMode::Multicast;
@@ -33,6 +44,7 @@ struct DdsSpec {
   int server_port = 11811;              ///< Server mode: UDP port of the server
   std::string qos_file;                 ///< Fast DDS XML profiles file (resolved path), may be empty
   double lease_announcement_s = 0.5;    ///< participant announcement period (fast discovery)
+  TransportSpec transport;              ///< shared-memory segment, socket buffers, asynchronous publishing
   SourceRef where;                      ///< where `dds:` was written
 };
 
@@ -95,6 +107,16 @@ struct RealtimeSpec {
   std::vector<int> cpus;                ///< CPU affinity of the whole process (empty: any CPU)
 };
 
+/// When a process counts as ready for the processes that depend on it (`ready:`). A pbd process is ready
+/// when its components are configured; a command process when the given TCP port accepts a connection
+/// or the given topic has a writer, or as soon as it is started when neither is given.
+struct ReadySpec {
+  std::string tcp_host;                 ///< `tcp: HOST:PORT` (or `tcp: PORT`: 127.0.0.1); empty: none
+  int tcp_port = 0;                     ///< 1..65535
+  std::string topic;                    ///< `topic: NAME`: ready when a writer of it is discovered; empty: none
+  double timeout_s = 30.0;              ///< not ready within this long after a start: the launch fails [s]
+};
+
 struct ProcessSpec {
   std::string name;                     ///< unique in the composition
   std::string machine;                  ///< a key of Composition::machines
@@ -104,7 +126,15 @@ struct ProcessSpec {
   ClockSpec clock;                      ///< system or topic clock
   RealtimeSpec realtime;                ///< SCHED_FIFO priority and CPU affinity
   std::vector<ComponentInstance> components;   ///< hosted on one DomainParticipant, in start order
+  /// An external program instead of components (`command: [argv...]`): a simulator, another vendor's DDS
+  /// program, a driver. argv[0] is looked up in PATH unless it contains a '/'.
+  std::vector<std::string> command;
+  std::map<std::string, std::string> env;   ///< extra environment of a command process
+  std::string cwd;                      ///< working directory of a command process (resolved; empty: inherited)
+  std::vector<std::string> depends_on;  ///< processes (same machine) that must be ready before this one starts
+  ReadySpec ready;                      ///< when this process is ready for its dependents
   SourceRef where;                      ///< where the process was declared
+  bool is_command() const { return !command.empty(); }
 };
 
 struct Composition {
@@ -121,5 +151,9 @@ struct Composition {
   const MachineSpec* machine(const std::string& name) const;   ///< nullptr if unknown
   const ProcessSpec* process(const std::string& name) const;   ///< nullptr if unknown
 };
+
+/// The processes in start order: every process after the ones it depends on, otherwise in file order.
+/// (Validation refuses cycles; with one, the processes of the cycle come last in file order.)
+std::vector<const ProcessSpec*> start_order(const Composition& c, const std::vector<const ProcessSpec*>& subset);
 
 }  // namespace pbd
