@@ -168,7 +168,7 @@ TEST(IdlText, ListsEveryTopicTypeOnce) {
 #undef PBD_TEST_NAME
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(pbd::idl::type_names(), expected);
-  EXPECT_EQ(expected.size(), 21u);   // 18 + RobotControl (Robot.idl) + SimHand, SimGroundTruth (Simulation.idl)
+  EXPECT_EQ(expected.size(), 22u);   // 18 + RobotControl (Robot.idl) + SimHand, SimGroundTruth (Simulation.idl) + ExecutorControl
   EXPECT_NE(pbd::idl::idl_text("pbd/msg/RobotState"), nullptr);
   EXPECT_EQ(pbd::idl::idl_text("pbd::msg::NoSuchType"), nullptr);
   EXPECT_EQ(std::string(pbd::idl::idl_text("pbd::msg::RobotState")).find("#include"), std::string::npos);

@@ -1,0 +1,10 @@
+# pbd::lab_msgs — the one conversion between the lab cores (recorder, preprocessor, trainer, executor, pbd::seds)
+# and the IDL topic types (Demonstration, TrainingSet, TrainRequest/Progress, DsModel). Framework only.
+if(NOT PBD_WITH_FRAMEWORK)
+  return()
+endif()
+add_library(pbd_lab_msgs STATIC src/conversions.cpp)
+add_library(pbd::lab_msgs ALIAS pbd_lab_msgs)
+set_target_properties(pbd_lab_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(pbd_lab_msgs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pbd_lab_msgs PUBLIC pbd::idl pbd::seds pbd::recorder pbd::preprocessor pbd::trainer PRIVATE pbd::warnings)
