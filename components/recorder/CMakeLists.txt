@@ -9,3 +9,10 @@ target_link_libraries(pbd_recorder PUBLIC pbd::seds PRIVATE pbd::warnings)
 target_compile_features(pbd_recorder PUBLIC cxx_std_17)
 pbd_export(pbd_recorder)
 install(FILES include/pbd/recorder/demo_recorder.hpp DESTINATION include/pbd/recorder)
+
+# The `demo_recorder` component (DDS adapter), built into pbd::components_builtin with the framework.
+if(PBD_WITH_FRAMEWORK)
+  add_library(pbd_demo_recorder_component STATIC src/demo_recorder_component.cpp)
+  target_link_libraries(pbd_demo_recorder_component PUBLIC pbd::runtime pbd::lab_msgs PRIVATE pbd::warnings)
+  target_link_libraries(pbd_components_builtin INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,pbd_demo_recorder_component>")
+endif()

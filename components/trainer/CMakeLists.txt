@@ -10,3 +10,10 @@ target_link_libraries(pbd_trainer PUBLIC pbd::seds Threads::Threads PRIVATE pbd:
 target_compile_features(pbd_trainer PUBLIC cxx_std_17)
 pbd_export(pbd_trainer)
 install(FILES include/pbd/trainer/trainer.hpp DESTINATION include/pbd/trainer)
+
+# The `trainer` component (DDS adapter), built into pbd::components_builtin with the framework.
+if(PBD_WITH_FRAMEWORK)
+  add_library(pbd_trainer_component STATIC src/trainer_component.cpp)
+  target_link_libraries(pbd_trainer_component PUBLIC pbd::runtime pbd::lab_msgs PRIVATE pbd::warnings)
+  target_link_libraries(pbd_components_builtin INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,pbd_trainer_component>")
+endif()
