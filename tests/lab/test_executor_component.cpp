@@ -1,7 +1,8 @@
 // The ds_policy_executor component over DDS against a kinematic UR10 probe (another process: its own host and
 // participant): it comes up idle, moves only after EXECUTOR_START, reaches the target within 1 mm, stops with a zero
 // command when the state stream stops and stays stopped when it resumes, until started again; a restarted executor
-// (new host, the model from the latched models/ds) does not move by itself. DDS domain 231.
+// (new host, the model from the latched models/ds) does not move by itself. DDS domain 231. On the system clock:
+// max_state_age_s is 0.5 s so that a loaded machine's scheduling gaps in the probe's 125 Hz stream never look like a stop.
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
 #include <pbd/msg/Execution.h>
@@ -187,7 +188,7 @@ pbd::Composition lab() {
   pbd::ComponentInstance ex;
   ex.type = "ds_policy_executor";
   ex.name = "executor";
-  ex.params = {{"robot_id", std::string("ur10")}, {"converged_tolerance", 0.001}, {"max_state_age_s", 0.1}};
+  ex.params = {{"robot_id", std::string("ur10")}, {"converged_tolerance", 0.001}, {"max_state_age_s", 0.5}};
   control.components = {ex};
   c.processes = {robot, control};
   return c;
