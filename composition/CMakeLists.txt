@@ -1,11 +1,12 @@
 # The component runtime: component API, registry and plugins, process host (pbd_runtime), plus the
 # composition loader/validator/launcher sources other parts add to composition/src/.
 file(GLOB PBD_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-# The embedded default composition (`pbd launch` without a file) is config/compositions/demo.yaml itself.
-set(PBD_DEMO_COMPOSITION ${PROJECT_SOURCE_DIR}/config/compositions/demo.yaml)
+# The embedded default composition (`pbd launch` without a file, `tools/run`) is config/compositions/sim_lab.yaml
+# itself: the simulated lab, the main job.
+set(PBD_DEMO_COMPOSITION ${PROJECT_SOURCE_DIR}/config/compositions/sim_lab.yaml)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PBD_DEMO_COMPOSITION})
 file(READ ${PBD_DEMO_COMPOSITION} PBD_DEMO_TEXT)
-set(PBD_DEMO_NAME demo)
+set(PBD_DEMO_NAME sim_lab)
 configure_file(src/composition_demo.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/composition_demo.cpp @ONLY)
 add_library(pbd_runtime SHARED ${PBD_RUNTIME_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/generated/composition_demo.cpp)
 add_library(pbd::runtime ALIAS pbd_runtime)

@@ -202,7 +202,8 @@ TEST_F(Loader, UnreadableFileIsAConfigError) {
   EXPECT_THROW(load_composition(kDir + "/does_not_exist.yaml"), ConfigError);
 }
 
-TEST(EmbeddedDefault, MatchesDemoYaml) {
-  EXPECT_EQ(std::string(default_composition_text()), read(std::string(PBD_SOURCE_DIR) + "/config/compositions/demo.yaml"))
-      << "the embedded default must be generated from config/compositions/demo.yaml";
+TEST(EmbeddedDefault, MatchesSimLabYaml) {
+  EXPECT_EQ(std::string(default_composition_text()), read(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab.yaml"))
+      << "the embedded default must be generated from config/compositions/sim_lab.yaml";
+  EXPECT_STREQ(default_composition_name(), "sim_lab");
 }

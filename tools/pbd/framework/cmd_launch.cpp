@@ -17,7 +17,7 @@ int run_container(const pbd::cli::Args& args);
 const pbd::cli::Command launch_cmd{
     "launch", "run a composition: start, supervise and stop its processes on this machine",
     "  pbd launch [FILE] [--machine NAME] [--duration S] [--stop-timeout S]\n"
-    "    FILE            composition (default: the embedded demo, config/compositions/demo.yaml)\n"
+    "    FILE            composition (default: the embedded simulated lab, config/compositions/sim_lab.yaml)\n"
     "    --machine NAME  start only the processes of machine NAME (default: every process, on this host)\n"
     "    --duration S    stop everything after S seconds (default: until SIGINT/SIGTERM or all ended)\n"
     "    --stop-timeout S  SIGTERM -> SIGKILL delay per process at shutdown (default 5)",

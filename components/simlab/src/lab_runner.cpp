@@ -1,0 +1,449 @@
+// The `lab_runner` component: the run phase of the simulated lab, and its report.
+// Once a model is on models/ds (and the demonstrations on demos/raw), it moves the arm to each of several new start
+// poses (robot/control START + MOVE_JOINTS to the joints of start = first demo's start + offset, holding the
+// demonstrated orientation; the joints come from damped-least-squares IK from the current configuration), starts the
+// executor (executor/control EXECUTOR_START) and records the TCP path until executor/status says CONVERGED (or a
+// failure / timeout). Then it writes the report: per start the time to converge, the final error and the deviation
+// from the demonstrations (mean and max distance of the executed path to the nearest demonstrated sample), as a
+// Markdown table in <report_dir>/report.md and the log, and a PNG plot (demonstrations, streamlines, executed
+// paths; pbd::seds plot.hpp) in <report_dir>/sim_lab.png. `end_launch`: when done, it asks the `pbd launch` that
+// started its process to shut the lab down (SIGTERM to the parent, only if the parent is `pbd launch`), so the
+// launch exits by itself (0 if every process ended well).
+//
+// All waiting is on the process clock (the simulator's, in lockstep): the result does not depend on the load.
+#include <pbd/component.hpp>
+#include <pbd/lab/conversions.hpp>
+#include <pbd/msg/Execution.h>
+#include <pbd/msg/Robot.h>
+#include <pbd/seds/plot.hpp>
+#include <pbd/topic_traits.hpp>
+#include <pbd/ur/kinematics.hpp>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <unistd.h>
+
+namespace pbd::simlab {
+
+namespace {
+using V3 = std::array<double, 3>;
+double dist(const V3& a, const V3& b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+}  // namespace
+
+/// One execution of the report.
+struct RunResult {
+  V3 start{};
+  bool converged = false;
+  double time_to_converge_s = 0;     // from EXECUTOR_START to CONVERGED (check included) [s]
+  double final_error_m = 0;          // ‖TCP − target‖ when converged [m]
+  double mean_deviation_m = 0;       // mean distance of the path to the nearest demonstrated sample [m]
+  double max_deviation_m = 0;
+  std::string outcome;               // "converged", or what went wrong
+  std::vector<V3> path;
+};
+
+struct LabRunnerParams {
+  std::string robot_id = "ur10";
+  std::string model_name;
+  std::vector<double> start_offsets{0.05, -0.04, 0.0, -0.04, 0.05, 0.03, 0.08, 0.06, -0.03, -0.06, -0.05, 0.04};
+  double move_timeout_s = 20.0;
+  double run_timeout_s = 40.0;
+  double settle_s = 0.3;
+  std::string report_dir;
+  bool end_launch = false;
+};
+
+class LabRunner : public pbd::ComponentWith<LabRunnerParams> {
+public:
+  static void declare(pbd::Declare<LabRunner>& d) {
+    d.type("lab_runner", "Simulated lab: runs the learned motion from several new start poses (MOVE_JOINTS, then "
+                         "EXECUTOR_START) and writes the report (table per start, PNG plot)")
+        .param("robot_id", &Params::robot_id, "robot moved")
+        .param("model_name", &Params::model_name, "model to run (empty: the first on models/ds)")
+        .param("start_offsets", &Params::start_offsets, "m", -1.0, 1.0,
+               "new starts relative to the first demonstration's start, 3 values (x, y, z) per start")
+        .param("move_timeout_s", &Params::move_timeout_s, "s", 1.0, 600.0, "reaching a start pose may take this long")
+        .param("run_timeout_s", &Params::run_timeout_s, "s", 1.0, 600.0, "one execution may take this long")
+        .param("settle_s", &Params::settle_s, "s", 0.0, 10.0, "after CONVERGED, the final error is measured this much later")
+        .param("report_dir", &Params::report_dir, "report.md, report.csv and sim_lab.png go here (empty: log only)")
+        .param("end_launch", &Params::end_launch, "when done, ask the `pbd launch` that started this process to shut down")
+        .read("state", &LabRunner::state_in_, "robot/state", pbd::QosSpec::state_stream(), "the arm's state")
+        .read("model", &LabRunner::model_in_, "models/ds", pbd::QosSpec::latched(), "the learned model")
+        .read("demos", &LabRunner::demos_in_, "demos/raw", pbd::QosSpec::latched(), "the demonstrations")
+        .read("status", &LabRunner::status_in_, "executor/status", pbd::QosSpec::event(), "the executor's status")
+        .write("control", &LabRunner::control_out_, "robot/control", pbd::QosSpec::event(), "START, MOVE_JOINTS")
+        .write("executor", &LabRunner::exec_out_, "executor/control", pbd::QosSpec::event(), "EXECUTOR_START / STOP");
+  }
+
+  /// The results so far (tests); thread-safe copy.
+  std::vector<RunResult> results() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return results_;
+  }
+  bool finished() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return finished_;
+  }
+  std::string report() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return report_;
+  }
+
+  void on_configure() override {
+    if (params().start_offsets.empty() || params().start_offsets.size() % 3 != 0)
+      throw std::invalid_argument("start_offsets needs 3 values (x, y, z) per start, got " +
+                                  std::to_string(params().start_offsets.size()));
+    state_in_.on_sample([this](const pbd::msg::RobotState& s, const pbd::SampleInfo&) {
+      if (s.robot_id() != params().robot_id) return;
+      state_ = s;
+      have_state_ = true;
+      if (phase_ == Phase::Run) {
+        const auto& p = s.tcp_pose().position();
+        current_.path.push_back({p.x(), p.y(), p.z()});
+      }
+    });
+    model_in_.on_sample([this](const pbd::msg::DsModel& m, const pbd::SampleInfo&) {
+      if (!params().model_name.empty() && m.name() != params().model_name) return;
+      if (have_model_) return;   // the first model is the lab's
+      try {
+        model_ = pbd::lab::from_msg(m);
+        have_model_ = true;
+        log().info("model " + m.name() + " received (K = " + std::to_string(m.k()) + ")");
+      } catch (const std::exception& e) {
+        log().warn(std::string("model refused: ") + e.what());
+      }
+    });
+    demos_in_.on_sample([this](const pbd::msg::Demonstration& m, const pbd::SampleInfo&) {
+      if (m.dim() != 3 || m.length() == 0) {
+        demos_.erase(m.index());
+        return;
+      }
+      demos_[m.index()] = m;
+    });
+    status_in_.on_sample([this](const pbd::msg::ExecutorStatus& s, const pbd::SampleInfo&) {
+      if (s.robot_id() != params().robot_id) return;
+      status_ = s;
+      status_seen_ = true;
+      status_stamp_ = clock().now_s();
+    });
+  }
+
+  void on_activate() override {
+    phase_ = Phase::WaitModel;
+    timer_ = ctx().loop(std::chrono::milliseconds(8), [this] { tick(); });
+  }
+  void on_deactivate() override { ctx().cancel(timer_); }
+
+private:
+  enum class Phase { WaitModel, Move, Settle, Run, Final, Done };
+
+  double now() const { return clock().now_s(); }
+  V3 tcp() const {
+    const auto& p = state_.tcp_pose().position();
+    return {p.x(), p.y(), p.z()};
+  }
+  void enter(Phase p) {
+    phase_ = p;
+    t0_ = now();
+  }
+
+  void tick() {
+    if (!have_state_) return;
+    const Params& p = params();
+    const double t = now() - t0_;
+    switch (phase_) {
+      case Phase::WaitModel:
+        if (have_model_ && !demos_.empty() && !state_.freedrive()) {
+          const auto& d0 = demos_.begin()->second;
+          first_start_ = {d0.positions()[0], d0.positions()[1], d0.positions()[2]};
+          if (d0.orientations().size() >= 3) {
+            hold_ = {d0.orientations()[0], d0.orientations()[1], d0.orientations()[2]};
+          } else {
+            const auto& r = state_.tcp_pose().rotation();
+            hold_ = {r.x(), r.y(), r.z()};
+          }
+          log().info("running the model from " + std::to_string(p.start_offsets.size() / 3) + " new start poses");
+          next_start();
+        }
+        return;
+      case Phase::Move: {
+        double e = 0, qd = 0;
+        for (int i = 0; i < 6; ++i) {
+          e = std::max(e, std::abs(state_.q()[i] - q_goal_[i]));
+          qd = std::max(qd, std::abs(state_.qd()[i]));
+        }
+        if (e < 2e-3 && qd < 1e-3) {
+          enter(Phase::Settle);
+        } else if (t > 2.0 && qd < 1e-6 && e > 2e-3 && resent_ < 3) {   // the move did not start: ask again
+          ++resent_;
+          robot(pbd::msg::ROBOT_START);
+          move_joints();
+        } else if (t > p.move_timeout_s) {
+          finish_run("start pose not reached within " + fmt("%.0f", p.move_timeout_s) + " s");
+        }
+        return;
+      }
+      case Phase::Settle:
+        if (t >= 0.2) {
+          current_.path.clear();
+          executor(pbd::msg::EXECUTOR_START);
+          status_seen_ = false;
+          run_start_ = now();
+          enter(Phase::Run);
+        }
+        return;
+      case Phase::Run: {
+        if (status_seen_ && status_stamp_ >= run_start_) {
+          if (status_.state() == pbd::msg::EXECUTOR_CONVERGED) {
+            current_.converged = true;
+            current_.time_to_converge_s = now() - run_start_;
+            enter(Phase::Final);   // the final error is measured once the commanded ramp-down has settled
+            return;
+          }
+          if (status_.state() == pbd::msg::EXECUTOR_LATCHED || status_.state() == pbd::msg::EXECUTOR_ERROR ||
+              status_.state() == pbd::msg::EXECUTOR_STALE_INPUT ||
+              (status_.state() == pbd::msg::EXECUTOR_IDLE && t > 0.5 && !status_.reason().empty() &&
+               status_.reason().find("not started") == std::string::npos && status_.reason().find("stopped by request") == std::string::npos)) {
+            finish_run("executor: " + status_.reason());
+            return;
+          }
+        }
+        if (t > p.run_timeout_s) finish_run("not converged within " + fmt("%.0f", p.run_timeout_s) + " s");
+        return;
+      }
+      case Phase::Final:
+        if (t >= params().settle_s) {
+          const auto& tg = status_.target();
+          const V3 target{tg.size() >= 3 ? tg[0] : 0, tg.size() >= 3 ? tg[1] : 0, tg.size() >= 3 ? tg[2] : 0};
+          current_.final_error_m = dist(tcp(), target);
+          finish_run("converged");
+        }
+        return;
+      case Phase::Done:
+        return;
+    }
+  }
+
+  void next_start() {
+    const Params& p = params();
+    const size_t j = results_size();
+    if (j >= p.start_offsets.size() / 3) {
+      write_report();
+      enter(Phase::Done);
+      return;
+    }
+    current_ = RunResult{};
+    for (int i = 0; i < 3; ++i) current_.start[i] = first_start_[i] + p.start_offsets[3 * j + i];
+    // joints of the start pose: damped least squares from the current configuration (no IK branch change)
+    const pbd::ur::Arm& arm = pbd::ur::arm(pbd::ur::Model::UR10);
+    pbd::ur::Vec6 q;
+    for (int i = 0; i < 6; ++i) q[i] = state_.q()[i];
+    for (int it = 0; it < 200; ++it) {
+      const pbd::ur::Vec6 x = pbd::ur::forward_pose(arm, q);
+      const pbd::ur::Vec3 e = pbd::ur::matrix_to_rotvec(pbd::ur::multiply(
+          pbd::ur::rotvec_to_matrix(hold_), pbd::ur::transpose(pbd::ur::rotvec_to_matrix({x[3], x[4], x[5]}))));
+      pbd::ur::Vec6 tw{current_.start[0] - x[0], current_.start[1] - x[1], current_.start[2] - x[2], e[0], e[1], e[2]};
+      const pbd::ur::Vec6 dq = pbd::ur::solve_dls(pbd::ur::jacobian(arm, q), tw).qd;
+      for (int i = 0; i < 6; ++i) q[i] += 0.5 * dq[i];
+    }
+    q_goal_ = q;
+    executor(pbd::msg::EXECUTOR_STOP);
+    robot(pbd::msg::ROBOT_START);
+    move_joints();
+    resent_ = 0;
+    enter(Phase::Move);
+  }
+
+  void finish_run(const std::string& outcome) {
+    current_.outcome = outcome;
+    // deviation from the demonstrations: distance of each executed sample to the nearest demonstrated one
+    double sum = 0, mx = 0;
+    for (const V3& x : current_.path) {
+      double best = 1e300;
+      for (const auto& kv : demos_) {
+        const auto& pos = kv.second.positions();
+        for (size_t i = 0; i + 2 < pos.size(); i += 3) best = std::min(best, dist(x, {pos[i], pos[i + 1], pos[i + 2]}));
+      }
+      sum += best;
+      mx = std::max(mx, best);
+    }
+    if (!current_.path.empty()) {
+      current_.mean_deviation_m = sum / current_.path.size();
+      current_.max_deviation_m = mx;
+    }
+    log().info("start " + std::to_string(results_size()) + ": " + outcome +
+               (current_.converged ? " in " + fmt("%.2f", current_.time_to_converge_s) + " s, final error " +
+                                         fmt("%.3f", 1000 * current_.final_error_m) + " mm"
+                                   : std::string()));
+    executor(pbd::msg::EXECUTOR_STOP);
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      results_.push_back(current_);
+    }
+    next_start();
+  }
+
+  size_t results_size() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return results_.size();
+  }
+
+  void write_report() {
+    std::vector<RunResult> rs = results();
+    std::ostringstream o;
+    o << "| start | start position [m] | outcome | time to converge [s] | final error [mm] | deviation from the demos mean / max [mm] |\n"
+      << "|---|---|---|---|---|---|\n";
+    int converged = 0;
+    for (size_t j = 0; j < rs.size(); ++j) {
+      const RunResult& r = rs[j];
+      converged += r.converged;
+      o << "| " << j << " | (" << fmt("%.3f", r.start[0]) << ", " << fmt("%.3f", r.start[1]) << ", " << fmt("%.3f", r.start[2])
+        << ") | " << r.outcome << " | " << (r.converged ? fmt("%.2f", r.time_to_converge_s) : "-") << " | "
+        << (r.converged ? fmt("%.3f", 1000 * r.final_error_m) : "-") << " | " << fmt("%.1f", 1000 * r.mean_deviation_m)
+        << " / " << fmt("%.1f", 1000 * r.max_deviation_m) << " |\n";
+    }
+    const std::string table = o.str();
+    std::string head = "Simulated lab: " + std::to_string(demos_.size()) + " demonstrations, model " + model_.model.name +
+                       " (K = " + std::to_string(model_.model.k()) + "), " + std::to_string(converged) + " of " +
+                       std::to_string(rs.size()) + " executions converged\n\n";
+    std::string files;
+    const std::string& dir = params().report_dir;
+    if (!dir.empty()) {
+      try {
+        std::filesystem::create_directories(dir);
+        std::ofstream(dir + "/report.md") << "# " << head << table;
+        std::ofstream csv(dir + "/report.csv");
+        csv << "start,x,y,z,converged,time_to_converge_s,final_error_m,mean_deviation_m,max_deviation_m,outcome\n";
+        for (size_t j = 0; j < rs.size(); ++j) {
+          const RunResult& r = rs[j];
+          csv << j << "," << r.start[0] << "," << r.start[1] << "," << r.start[2] << "," << r.converged << ","
+              << r.time_to_converge_s << "," << r.final_error_m << "," << r.mean_deviation_m << "," << r.max_deviation_m << ","
+              << r.outcome << "\n";
+        }
+        pbd::seds::DemoSet demos;
+        demos.name = model_.model.name;
+        for (const auto& kv : demos_) {
+          pbd::seds::Demo dm;
+          const auto& m = kv.second;
+          const size_t n = m.length();
+          dm.pos.resize(3, static_cast<Eigen::Index>(n));
+          dm.t = m.time_s();
+          for (size_t i = 0; i < n; ++i)
+            for (int c = 0; c < 3; ++c) dm.pos(c, static_cast<Eigen::Index>(i)) = m.positions()[3 * i + c];
+          dm.source = "demo " + std::to_string(kv.first);
+          demos.demos.push_back(std::move(dm));
+        }
+        std::vector<Eigen::MatrixXd> paths;
+        for (const RunResult& r : rs) {
+          Eigen::MatrixXd x(3, static_cast<Eigen::Index>(r.path.size()));
+          for (size_t i = 0; i < r.path.size(); ++i)
+            for (int c = 0; c < 3; ++c) x(c, static_cast<Eigen::Index>(i)) = r.path[i][c];
+          if (r.path.size() >= 2) paths.push_back(x);
+        }
+        pbd::seds::PlotOptions po;
+        po.title = "sim_lab: demonstrations (" + std::to_string(demos.demos.size()) + "), streamlines, executed paths (" +
+                   std::to_string(paths.size()) + ")";
+        pbd::seds::plot_model(model_.model, demos, paths, po, dir + "/sim_lab.png");
+        files = "\nreport: " + dir + "/report.md, " + dir + "/report.csv, plot: " + dir + "/sim_lab.png";
+      } catch (const std::exception& e) {
+        files = std::string("\nreport files not written: ") + e.what();
+      }
+    }
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      report_ = head + table;
+      finished_ = true;
+    }
+    log().info("\n" + head + table + files);
+    if (params().end_launch) end_launch();
+  }
+
+  void end_launch() {
+    const pid_t parent = ::getppid();
+    std::ifstream f("/proc/" + std::to_string(parent) + "/cmdline");
+    std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    for (char& c : cmd)
+      if (c == '\0') c = ' ';
+    if (cmd.find(" launch") != std::string::npos) {
+      log().info("lab done: asking `pbd launch` (pid " + std::to_string(parent) + ") to shut down");
+      ::kill(parent, SIGTERM);
+    } else {
+      log().info("lab done (end_launch: the parent is not `pbd launch`, nothing to stop)");
+    }
+  }
+
+  void robot(pbd::msg::RobotCommand c) {
+    pbd::msg::RobotControl m;
+    m.schema_version(pbd::TopicTraits<pbd::msg::RobotControl>::schema_version);
+    m.robot_id(params().robot_id);
+    m.seq(++seq_);
+    m.stamp_ns(clock().now_ns());
+    m.command(c);
+    m.source(ctx().name());
+    control_out_.write(m);
+  }
+  void move_joints() {
+    pbd::msg::RobotControl m;
+    m.schema_version(pbd::TopicTraits<pbd::msg::RobotControl>::schema_version);
+    m.robot_id(params().robot_id);
+    m.seq(++seq_);
+    m.stamp_ns(clock().now_ns());
+    m.command(pbd::msg::ROBOT_MOVE_JOINTS);
+    for (int i = 0; i < 6; ++i) m.joints()[i] = q_goal_[i];
+    m.source(ctx().name());
+    control_out_.write(m);
+  }
+  void executor(pbd::msg::ExecutorCommand c) {
+    pbd::msg::ExecutorControl m;
+    m.schema_version(pbd::TopicTraits<pbd::msg::ExecutorControl>::schema_version);
+    m.robot_id(params().robot_id);
+    m.command(c);
+    m.seq(++seq_);
+    m.stamp_ns(clock().now_ns());
+    m.request_id(ctx().name());
+    exec_out_.write(m);
+  }
+
+  pbd::Input<pbd::msg::RobotState> state_in_;
+  pbd::Input<pbd::msg::DsModel> model_in_;
+  pbd::Input<pbd::msg::Demonstration> demos_in_;
+  pbd::Input<pbd::msg::ExecutorStatus> status_in_;
+  pbd::Output<pbd::msg::RobotControl> control_out_;
+  pbd::Output<pbd::msg::ExecutorControl> exec_out_;
+  pbd::msg::RobotState state_;
+  pbd::msg::ExecutorStatus status_;
+  bool have_state_ = false, have_model_ = false, status_seen_ = false;
+  double status_stamp_ = 0, run_start_ = 0, t0_ = 0;
+  pbd::seds::ModelFile model_;
+  std::map<int32_t, pbd::msg::Demonstration> demos_;
+  Phase phase_ = Phase::WaitModel;
+  V3 first_start_{};
+  pbd::ur::Vec3 hold_{};
+  pbd::ur::Vec6 q_goal_{};
+  int resent_ = 0;
+  RunResult current_;
+  mutable std::mutex mu_;
+  std::vector<RunResult> results_;
+  bool finished_ = false;
+  std::string report_;
+  uint64_t seq_ = 0;
+  pbd::TimerId timer_ = 0;
+};
+
+}  // namespace pbd::simlab
+
+PBD_REGISTER_COMPONENT(pbd::simlab::LabRunner)

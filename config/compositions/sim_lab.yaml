@@ -1,0 +1,74 @@
+# The simulated lab, the main job (`pbd launch` without a file, `tools/run`): a simulated UR10 is taught by
+# demonstration, a stable model is learned, and the arm executes it from new start poses, then the run ends with
+# a report (a table per start, a PNG plot) and exits 0 by itself.
+#
+#   controller  ursim: the simulated UR10 controller on its own TCP ports, and the lab's clock (lockstep: every
+#               other process runs on the simulated time and acknowledges each tick, so the machine's load
+#               changes the wall time, not the motion)
+#   control     ur10_bridge (RTDE/URScript client, exactly as for a real arm) + ds_policy_executor (inline on
+#               robot/state: one command per state)
+#   teach       scripted_teacher (a scripted person: freedrive, sim/hand, recorder/control) + demo_recorder
+#   learn       preprocessor + trainer (the solve on the trainer's own thread)
+#   lab         lab_runner: MOVE_JOINTS to each new start, EXECUTOR_START, waits for CONVERGED; the report
+#
+# Output: sim_lab_output/ in the working directory (datasets/, models/, report.md, report.csv, sim_lab.png).
+name: sim_lab
+dds:
+  domain: 0
+  discovery: multicast
+  lease_announcement_s: 0.5
+machines:
+  local: { address: 127.0.0.1 }
+processes:
+  - name: controller
+    machine: local
+    restart: never
+    components:
+      - type: ursim
+        name: ursim
+        params: { robot_id: ur10, model: ur10, address: 127.0.0.1, port_base: 0, speed: 4.0, wait_for_commands: true,
+                  command_timeout_s: 0.2, clock: lockstep, clock_timeout_s: 2.0, ground_truth_every: 0 }
+  - name: control
+    machine: local
+    restart: never
+    clock: topic
+    components:
+      - type: ur10_bridge
+        name: bridge
+        params: { robot_id: ur10, model: ur10, host: 127.0.0.1, frequency: 125, connect_timeout_s: 10,
+                  max_linear_speed: 0.3, linear_acceleration: 1.0 }
+      - type: ds_policy_executor
+        name: executor
+        params: { robot_id: ur10, max_linear_speed: 0.25, max_linear_acceleration: 0.5, converged_tolerance: 0.0005,
+                  max_state_age_s: 0.1, horizon_s: 0.1 }
+  - name: teach
+    machine: local
+    restart: never
+    clock: topic
+    components:
+      - type: scripted_teacher
+        name: teacher
+        params: { robot_id: ur10, dataset: arc, demos: 5, seed: 7 }
+      - type: demo_recorder
+        name: recorder
+        params: { robot_id: ur10, dataset: arc, dataset_dir: sim_lab_output/datasets, segmentation: manual,
+                  expected_rate_hz: 125 }
+  - name: learn
+    machine: local
+    restart: never
+    clock: topic
+    components:
+      - type: preprocessor
+        name: preprocessor
+        params: { trim_speed: 0.02, min_demos: 3 }
+      - type: trainer
+        name: trainer
+        params: { objective: mse, stability: parametrised, k: 3, threads: 1, model_dir: sim_lab_output/models }
+  - name: lab
+    machine: local
+    restart: never
+    clock: topic
+    components:
+      - type: lab_runner
+        name: runner
+        params: { robot_id: ur10, report_dir: sim_lab_output, end_launch: true }

@@ -1,0 +1,105 @@
+// The whole teach → learn → run loop headless, from config/compositions/sim_lab.yaml itself (only the DDS domain, the
+// controller ports and the output folder changed): each of its processes is a ProcessHost of its own (its own
+// participant, as under `pbd launch`), every process but the simulator's on the simulator's clock in lockstep, so
+// the machine's load changes the wall time, not the motion. The scripted teacher gives N demonstrations through the
+// simulated hand in freedrive, the recorder writes and publishes them, the preprocessor and trainer make a verified
+// model on models/ds, and the lab runner executes it from every new start pose: each converges within 1 mm.
+// DDS domain 230; ursim port_base 1200.
+#include <pbd/composition_loader.hpp>
+#include <pbd/runtime.hpp>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+pbd::HostOptions options() {
+  pbd::HostOptions o;
+  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? pbd::Logger::Level::Debug : pbd::Logger::Level::Warn;
+  o.heartbeat_period_s = 1.0;
+  return o;
+}
+
+pbd::ComponentInstance* find(pbd::Composition& c, const std::string& name) {
+  for (auto& p : c.processes)
+    for (auto& i : p.components)
+      if (i.name == name) return &i;
+  return nullptr;
+}
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream f(p);
+  std::string line;
+  std::getline(f, line);   // header
+  while (std::getline(f, line)) {
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cols.push_back(c);
+    rows.push_back(cols);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
+  const fs::path out = fs::temp_directory_path() / ("pbd_sim_lab_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  pbd::Composition c = pbd::load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab.yaml");
+  c.dds.domain = 230;
+  find(c, "ursim")->params["port_base"] = int64_t{1200};
+  find(c, "bridge")->params["port_base"] = int64_t{1200};
+  find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
+  find(c, "trainer")->params["model_dir"] = (out / "models").string();
+  find(c, "runner")->params["report_dir"] = out.string();
+  find(c, "runner")->params["end_launch"] = false;
+  ASSERT_GE(c.processes.size(), 3u);
+  std::vector<std::unique_ptr<pbd::ProcessHost>> hosts;
+  for (const auto& p : c.processes) {   // in the composition's order: the simulator (the clock) first
+    hosts.push_back(std::make_unique<pbd::ProcessHost>(c, p.name, options()));
+    const pbd::StartReport r = hosts.back()->start();
+    ASSERT_TRUE(r.ok) << p.name << ": " << r.str();
+  }
+  // Hang guard only (the loop itself runs on the simulated clock): the report appears when every start ran.
+  const auto give_up = std::chrono::steady_clock::now() + 300s;
+  while (!fs::exists(out / "report.csv") && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(50ms);
+  std::this_thread::sleep_for(200ms);   // report.md / the plot are written right before report.csv's close
+  for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();
+  ASSERT_TRUE(fs::exists(out / "report.csv")) << "no report";
+
+  // demonstrations recorded from the simulated arm, each written at once
+  const int64_t n = std::get<int64_t>(find(c, "teacher")->params.at("demos"));
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(out / "datasets" / "arc"))
+    if (e.path().extension() == ".csv") ++files;
+  EXPECT_EQ(files, n);
+  EXPECT_TRUE(fs::exists(out / "datasets" / "arc" / "joints" / "demo_0000.csv"));
+  // a verified model published and written
+  EXPECT_TRUE(fs::exists(out / "models" / "arc.yaml"));
+  // every execution converged within 1 mm
+  const auto rows = read_csv(out / "report.csv");
+  const size_t starts = std::get<std::vector<double>>(find(c, "runner")->params.at("start_offsets")).size() / 3;
+  ASSERT_EQ(rows.size(), starts);
+  std::ifstream md(out / "report.md");
+  std::printf("%s\n", std::string((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>()).c_str());
+  for (const auto& r : rows) {
+    ASSERT_EQ(r.size(), 10u);
+    EXPECT_EQ(r[4], "1") << "start " << r[0] << ": " << r[9];
+    EXPECT_LE(std::stod(r[6]), 0.001) << "start " << r[0];
+  }
+  EXPECT_GT(fs::file_size(out / "sim_lab.png"), 1000u);
+  fs::remove_all(out);
+}
