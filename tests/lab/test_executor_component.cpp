@@ -1,5 +1,5 @@
 // The ds_policy_executor component over DDS against a kinematic UR10 probe (another process: its own host and
-// participant): it comes up idle, moves only after EXECUTOR_START, reaches the target within 1 mm, stops with a zero
+// participant): it comes up idle, moves only after EXECUTOR_START, reaches the target within 1 mm (also one moved mid-run on task/target), stops with a zero
 // command when the state stream stops and stays stopped when it resumes, until started again; a restarted executor
 // (new host, the model from the latched models/ds) does not move by itself. DDS domain 231. On the system clock:
 // max_state_age_s is 0.5 s so that a loaded machine's scheduling gaps in the probe's 125 Hz stream never look like a stop.
@@ -37,6 +37,7 @@ public:
         .write("state", &ArmProbe::state_out_, "robot/state", pbd::QosSpec::state_stream(), "robot state")
         .write("model", &ArmProbe::model_out_, "models/ds", pbd::QosSpec::latched(), "the model")
         .write("control", &ArmProbe::control_out_, "executor/control", pbd::QosSpec::event(), "start / stop")
+        .write("target", &ArmProbe::target_out_, "task/target", pbd::QosSpec::latched(), "moves the attractor")
         .read("status", &ArmProbe::status_in_, "executor/status", pbd::QosSpec::event(), "executor status");
   }
   void on_configure() override {
@@ -119,6 +120,13 @@ public:
     m.command(c);
     control_out_.write(m);
   }
+  void move_target(const pbd::ur::Vec3& t) {
+    pbd::msg::Target m;
+    m.schema_version(pbd::TopicTraits<pbd::msg::Target>::schema_version);
+    m.robot_id("ur10");
+    m.position({t[0], t[1], t[2]});
+    target_out_.write(m);
+  }
   void stream(bool on) {
     std::lock_guard<std::mutex> l(mu_);
     streaming_ = on;
@@ -140,6 +148,7 @@ private:
   pbd::Output<pbd::msg::RobotState> state_out_;
   pbd::Output<pbd::msg::DsModel> model_out_;
   pbd::Output<pbd::msg::ExecutorControl> control_out_;
+  pbd::Output<pbd::msg::Target> target_out_;
   const pbd::ur::Arm& arm_ = pbd::ur::arm(pbd::ur::Model::UR10);
   std::mutex mu_;
   pbd::ur::Vec6 q_ = kHome, twist_{};
@@ -259,12 +268,15 @@ TEST(ExecutorComponent, MovesOnlyWhenStartedStopsOnStaleStateAndARestartStaysIdl
   EXPECT_EQ(probe->snap().status.state(), pbd::msg::EXECUTOR_IDLE);
   EXPECT_EQ(probe->snap().moving_commands, moving);
   EXPECT_LT(dist(probe->tcp(), held), 1e-6);
-  // started: it converges to the (latched) model's target
+  // started, and the target moved mid-run (task/target): it converges to the moved target
   ASSERT_TRUE(eventually([&] { return probe->executors() > 0; }));
   probe->control(pbd::msg::EXECUTOR_START);
+  ASSERT_TRUE(eventually([&] { return probe->snap().status.state() == pbd::msg::EXECUTOR_RUNNING; }));
+  const pbd::ur::Vec3 moved{p0[0] + 0.02, p0[1] + 0.03, p0[2] - 0.02};
+  probe->move_target(moved);
   ASSERT_TRUE(eventually([&] { return probe->snap().status.state() == pbd::msg::EXECUTOR_CONVERGED; }))
       << probe->snap().status.reason();
-  EXPECT_LE(dist(probe->tcp(), p0), 0.0011);
+  EXPECT_LE(dist(probe->tcp(), moved), 0.0011);
   executor->shutdown();
   robot.shutdown();
 }

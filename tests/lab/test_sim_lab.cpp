@@ -4,7 +4,8 @@
 // the machine's load changes the wall time, not the motion. The scripted teacher gives N demonstrations through the
 // simulated hand in freedrive, the recorder writes and publishes them, the preprocessor and trainer make a verified
 // model on models/ds, and the lab runner executes it from every new start pose: each converges within 1 mm.
-// DDS domain 230; ursim port_base 1200.
+// Then the same lab with the demonstrations replayed from the recorded files (replay_lab.yaml: demo_player replaces
+// teacher + recorder). DDS domains 230 and 60; ursim port_base 1200 and 1230.
 #include <pbd/composition_loader.hpp>
 #include <pbd/runtime.hpp>
 
@@ -101,5 +102,35 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
     EXPECT_LE(std::stod(r[6]), 0.001) << "start " << r[0];
   }
   EXPECT_GT(fs::file_size(out / "sim_lab.png"), 1000u);
+
+  // Per-component replacement: config/compositions/replay_lab.yaml, the recorded dataset played by demo_player
+  // instead of taught (domain 60, ports + 1230): the rest of the lab is unchanged and every execution converges.
+  pbd::Composition r = pbd::load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/replay_lab.yaml");
+  r.dds.domain = 60;
+  find(r, "ursim")->params["port_base"] = int64_t{1230};
+  find(r, "bridge")->params["port_base"] = int64_t{1230};
+  find(r, "player")->params["path"] = (out / "datasets" / "arc").string();
+  find(r, "trainer")->params["model_dir"] = (out / "replay" / "models").string();
+  find(r, "runner")->params["report_dir"] = (out / "replay").string();
+  find(r, "runner")->params["end_launch"] = false;
+  hosts.clear();
+  for (const auto& p : r.processes) {
+    hosts.push_back(std::make_unique<pbd::ProcessHost>(r, p.name, options()));
+    const pbd::StartReport rep = hosts.back()->start();
+    ASSERT_TRUE(rep.ok) << p.name << ": " << rep.str();
+  }
+  const auto give_up2 = std::chrono::steady_clock::now() + 300s;
+  while (!fs::exists(out / "replay" / "report.csv") && std::chrono::steady_clock::now() < give_up2)
+    std::this_thread::sleep_for(50ms);
+  std::this_thread::sleep_for(200ms);
+  for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();
+  ASSERT_TRUE(fs::exists(out / "replay" / "report.csv")) << "no replay report";
+  const auto replayed = read_csv(out / "replay" / "report.csv");
+  ASSERT_EQ(replayed.size(), starts);
+  for (const auto& row : replayed) {
+    ASSERT_EQ(row.size(), 10u);
+    EXPECT_EQ(row[4], "1") << "replay start " << row[0] << ": " << row[9];
+    EXPECT_LE(std::stod(row[6]), 0.001) << "replay start " << row[0];
+  }
   fs::remove_all(out);
 }
