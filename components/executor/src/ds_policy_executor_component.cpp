@@ -15,6 +15,8 @@
 #include <pbd/topic_traits.hpp>
 
 #include <algorithm>
+#include <array>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -229,10 +231,39 @@ public:
     std::lock_guard<std::mutex> l(mu_);
     policy_->stop();
     ctx().arm_motion(false);
+    log_latency();
   }
   void on_cleanup() override { policy_.reset(); }
 
 private:
+  // state → command latency: the command's time minus the state's stamp_ns (the bridge's receipt time; the same
+  // clock on one machine), 10 µs bins up to 50 ms; logged on deactivation (the benchmark's figure).
+  static constexpr int kBins = 5000;
+  void record_latency(int64_t state_stamp_ns) {
+    if (state_stamp_ns <= 0) return;
+    const int64_t d = in_.now_ns - state_stamp_ns;
+    const int64_t b = d < 0 ? 0 : d / 10000;
+    ++latency_[static_cast<size_t>(b < kBins ? b : kBins)];
+    ++latency_n_;
+    latency_max_ = std::max(latency_max_, d);
+  }
+  void log_latency() {
+    if (latency_n_ == 0) return;
+    auto pct = [&](double q) {
+      uint64_t acc = 0;
+      const uint64_t want = static_cast<uint64_t>(q * static_cast<double>(latency_n_));
+      for (int b = 0; b <= kBins; ++b) {
+        acc += latency_[static_cast<size_t>(b)];
+        if (acc > want) return (b + 0.5) * 0.01;
+      }
+      return kBins * 0.01;
+    };
+    char line[200];
+    std::snprintf(line, sizeof line, "state -> command latency over %llu commands: p50 %.2f ms, p99 %.2f ms, max %.2f ms",
+                  static_cast<unsigned long long>(latency_n_), pct(0.5), pct(0.99), latency_max_ * 1e-6);
+    log().info(line);
+  }
+
   // mu_ held. Never allocates on the command path (the status path may grow strings once).
   void step(double dt, int64_t state_stamp_ns) {
     in_.now_ns = clock().now_ns();
@@ -252,7 +283,7 @@ private:
         ang.z(c.twist[5]);
         twist_.acceleration(c.acceleration);
         twist_.horizon_s(c.horizon_s);
-        twist_out_.write(twist_);
+        if (twist_out_.write(twist_) == pbd::WriteResult::Ok) record_latency(state_stamp_ns);
       } else {
         joint_.seq(joint_.seq() + 1);
         joint_.stamp_ns(in_.now_ns);
@@ -260,7 +291,7 @@ private:
         for (int i = 0; i < 6; ++i) joint_.qd()[i] = c.qd[i];
         joint_.acceleration(c.acceleration);
         joint_.horizon_s(c.horizon_s);
-        joint_out_.write(joint_);
+        if (joint_out_.write(joint_) == pbd::WriteResult::Ok) record_latency(state_stamp_ns);
       }
     }
     const State st = policy_->state();
@@ -268,8 +299,13 @@ private:
       ctx().arm_motion(false);   // the zero command went out: nothing moves until the next start
     if (st != last_state_) {   // a reliable write never runs on the (inline) state path: posted
       last_state_ = st;
-      ctx().post([this] {
+      ctx().post([this, st] {
         std::lock_guard<std::mutex> l(mu_);
+        if (st == State::Stopped || st == State::Latched || st == State::Converged || st == State::Running) {
+          const Status s = policy_->status();
+          log().info(std::string(to_string(st)) + (s.reason == Reason::None ? std::string()
+                                                   : std::string(": ") + to_string(s.reason) + (s.detail && *s.detail ? std::string(" (") + s.detail + ")" : "")));
+        }
         publish_status_locked();
       });
     }
@@ -323,6 +359,9 @@ private:
   pbd::msg::JointVelocityCommand joint_;
   pbd::msg::ExecutorStatus status_;
   pbd::TimerId status_timer_ = 0;
+  std::array<uint64_t, kBins + 1> latency_{};
+  uint64_t latency_n_ = 0;
+  int64_t latency_max_ = 0;
 };
 
 }  // namespace pbd::executor

@@ -58,6 +58,7 @@ struct RunResult {
 
 struct LabRunnerParams {
   std::string robot_id = "ur10";
+  std::string arm = "ur10";
   std::string model_name;
   std::vector<double> start_offsets{0.05, -0.04, 0.0, -0.04, 0.05, 0.03, 0.08, 0.06, -0.03, -0.06, -0.05, 0.04};
   double move_timeout_s = 20.0;
@@ -65,6 +66,7 @@ struct LabRunnerParams {
   double settle_s = 0.3;
   std::string report_dir;
   bool end_launch = false;
+  bool hold_last = false;
 };
 
 class LabRunner : public pbd::ComponentWith<LabRunnerParams> {
@@ -73,6 +75,7 @@ public:
     d.type("lab_runner", "Simulated lab: runs the learned motion from several new start poses (MOVE_JOINTS, then "
                          "EXECUTOR_START) and writes the report (table per start, PNG plot)")
         .param("robot_id", &Params::robot_id, "robot moved")
+        .choice("arm", &Params::arm, {"ur10", "ur10e"}, "kinematics of the start poses' joints")
         .param("model_name", &Params::model_name, "model to run (empty: the first on models/ds)")
         .param("start_offsets", &Params::start_offsets, "m", -1.0, 1.0,
                "new starts relative to the first demonstration's start, 3 values (x, y, z) per start")
@@ -80,6 +83,7 @@ public:
         .param("run_timeout_s", &Params::run_timeout_s, "s", 1.0, 600.0, "one execution may take this long")
         .param("settle_s", &Params::settle_s, "s", 0.0, 10.0, "after CONVERGED, the final error is measured this much later")
         .param("report_dir", &Params::report_dir, "report.md, report.csv and sim_lab.png go here (empty: log only)")
+        .param("hold_last", &Params::hold_last, "leave the executor holding the target after the last start (benchmarks)")
         .param("end_launch", &Params::end_launch, "when done, ask the `pbd launch` that started this process to shut down")
         .read("state", &LabRunner::state_in_, "robot/state", pbd::QosSpec::state_stream(), "the arm's state")
         .read("model", &LabRunner::model_in_, "models/ds", pbd::QosSpec::latched(), "the learned model")
@@ -122,6 +126,8 @@ public:
       try {
         model_ = pbd::lab::from_msg(m);
         have_model_ = true;
+        model_wall_ = std::chrono::steady_clock::now();
+        model_sim_ = now();
         log().info("model " + m.name() + " received (K = " + std::to_string(m.k()) + ")");
       } catch (const std::exception& e) {
         log().warn(std::string("model refused: ") + e.what());
@@ -133,6 +139,8 @@ public:
         return;
       }
       demos_[m.index()] = m;
+      last_demo_wall_ = std::chrono::steady_clock::now();
+      last_demo_sim_ = now();
     });
     status_in_.on_sample([this](const pbd::msg::ExecutorStatus& s, const pbd::SampleInfo&) {
       if (s.robot_id() != params().robot_id) return;
@@ -249,7 +257,7 @@ private:
     current_ = RunResult{};
     for (int i = 0; i < 3; ++i) current_.start[i] = first_start_[i] + p.start_offsets[3 * j + i];
     // joints of the start pose: damped least squares from the current configuration (no IK branch change)
-    const pbd::ur::Arm& arm = pbd::ur::arm(pbd::ur::Model::UR10);
+    const pbd::ur::Arm& arm = pbd::ur::arm(params().arm == "ur10e" ? pbd::ur::Model::UR10e : pbd::ur::Model::UR10);
     pbd::ur::Vec6 q;
     for (int i = 0; i < 6; ++i) q[i] = state_.q()[i];
     for (int it = 0; it < 200; ++it) {
@@ -289,7 +297,8 @@ private:
                (current_.converged ? " in " + fmt("%.2f", current_.time_to_converge_s) + " s, final error " +
                                          fmt("%.3f", 1000 * current_.final_error_m) + " mm"
                                    : std::string()));
-    executor(pbd::msg::EXECUTOR_STOP);
+    const bool last = results_size() + 1 >= params().start_offsets.size() / 3;
+    if (!(last && params().hold_last && current_.converged)) executor(pbd::msg::EXECUTOR_STOP);
     {
       std::lock_guard<std::mutex> l(mu_);
       results_.push_back(current_);
@@ -319,7 +328,9 @@ private:
     const std::string table = o.str();
     std::string head = "Simulated lab: " + std::to_string(demos_.size()) + " demonstrations, model " + model_.model.name +
                        " (K = " + std::to_string(model_.model.k()) + "), " + std::to_string(converged) + " of " +
-                       std::to_string(rs.size()) + " executions converged\n\n";
+                       std::to_string(rs.size()) + " executions converged; last demonstration → model published: " +
+                       fmt("%.2f", std::chrono::duration<double>(model_wall_ - last_demo_wall_).count()) + " s wall (" +
+                       fmt("%.2f", model_sim_ - last_demo_sim_) + " s simulated)\n\n";
     std::string files;
     const std::string& dir = params().report_dir;
     if (!dir.empty()) {
@@ -429,6 +440,8 @@ private:
   bool have_state_ = false, have_model_ = false, status_seen_ = false;
   double status_stamp_ = 0, run_start_ = 0, t0_ = 0;
   pbd::seds::ModelFile model_;
+  std::chrono::steady_clock::time_point model_wall_{}, last_demo_wall_{};
+  double model_sim_ = 0, last_demo_sim_ = 0;
   std::map<int32_t, pbd::msg::Demonstration> demos_;
   Phase phase_ = Phase::WaitModel;
   V3 first_start_{};
