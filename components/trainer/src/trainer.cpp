@@ -242,7 +242,7 @@ void TrainerCore::journal_done(const JobResult& r) {
 
 SubmitResult TrainerCore::enqueue(Job job, bool journal) {
   SubmitResult s;
-  const std::string& id = job.request.request_id;
+  const std::string id = job.request.request_id;   // a copy: `job` is moved into the queue below
   std::lock_guard<std::mutex> lk(mu_);
   if (running_ && running_id_ == id) {
     s.message = "request '" + id + "' is already running";
