@@ -515,7 +515,7 @@ PlotLayout plot_model(const DsModel& model, const DemoSet& demos, const std::vec
       std::vector<LegendEntry> e;
       if (opt.streamlines) e.push_back({"streamlines of f", 0});
       if (!demos.demos.empty()) e.push_back({"demonstrations (" + std::to_string(demos.demos.size()) + ")", 1});
-      if (!reproductions.empty()) e.push_back({"reproductions from demo starts", 2});
+      if (!reproductions.empty()) e.push_back({opt.reproductions_label, 2});
       if (opt.gaussians) e.push_back({"Gaussians, 1\u03c3 (K = " + std::to_string(model.k()) + ")", 3});
       e.push_back({"target", 4});
       if (d == 3) e.push_back({p == 0 ? "left: x\u2013y, right: x\u2013z projection" : "projections of a 3-D model", 5});

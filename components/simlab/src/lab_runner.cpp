@@ -368,6 +368,7 @@ private:
         pbd::seds::PlotOptions po;
         po.title = "sim_lab: demonstrations (" + std::to_string(demos.demos.size()) + "), streamlines, executed paths (" +
                    std::to_string(paths.size()) + ")";
+        po.reproductions_label = "executed robot paths (new starts)";
         pbd::seds::plot_model(model_.model, demos, paths, po, dir + "/sim_lab.png");
         files = "\nreport: " + dir + "/report.md, " + dir + "/report.csv, plot: " + dir + "/sim_lab.png";
       } catch (const std::exception& e) {

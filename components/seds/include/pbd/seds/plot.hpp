@@ -30,6 +30,7 @@ struct PlotOptions {
   bool streamlines = true;            ///< draw the streamlines of f
   bool gaussians = true;              ///< draw the 1σ ellipses of the Gaussians (position marginal)
   bool legend = true;                 ///< draw the legend box
+  std::string reproductions_label = "reproductions from demo starts";   ///< legend entry of the trajectories
 };
 
 /// Where a panel ended up on the canvas: the affine map from data coordinates to canvas pixels.
