@@ -3,6 +3,7 @@
 // command when the state stream stops and stays stopped when it resumes, until started again; a restarted executor
 // (new host, the model from the latched models/ds) does not move by itself. DDS domain 231. On the system clock:
 // max_state_age_s is 0.5 s so that a loaded machine's scheduling gaps in the probe's 125 Hz stream never look like a stop.
+#include "../common/host_test_util.hpp"
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
 #include <pbd/msg/Execution.h>
@@ -160,21 +161,9 @@ private:
 };
 PBD_REGISTER_COMPONENT(ArmProbe)
 
-bool eventually(const std::function<bool()>& pred, std::chrono::seconds timeout = 30s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return pred();
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using pbd::test::eventually;
 
-pbd::HostOptions options() {
-  pbd::HostOptions o;
-  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? pbd::Logger::Level::Debug : pbd::Logger::Level::Error;
-  o.heartbeat_period_s = 0.5;
-  return o;
-}
+pbd::HostOptions options() { return pbd::test::quiet_host_options(); }
 
 pbd::Composition lab() {
   pbd::Composition c;

@@ -2,6 +2,7 @@
 // demonstrations (a NaN, one ending far from the others) are refused by index while the rest train; the trainer is
 // stopped mid-solve (its process shut down at the first progress report) and, restarted on the same journal, serves
 // the request; only a verified model is published (latched: a reader that joins later gets it). DDS domain 232.
+#include "../common/host_test_util.hpp"
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
 #include <pbd/runtime.hpp>
@@ -110,21 +111,9 @@ private:
 };
 PBD_REGISTER_COMPONENT(LearnProbe)
 
-bool eventually(const std::function<bool()>& pred, std::chrono::seconds timeout = 60s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return pred();
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using pbd::test::eventually;
 
-pbd::HostOptions options() {
-  pbd::HostOptions o;
-  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? pbd::Logger::Level::Debug : pbd::Logger::Level::Error;
-  o.heartbeat_period_s = 0.5;
-  return o;
-}
+pbd::HostOptions options() { return pbd::test::quiet_host_options(); }
 
 }  // namespace
 

@@ -1,6 +1,7 @@
 // ur10_bridge against the simulated controller over real TCP: pbd::ursim::Server over a SimController (UR10,
 // CB3, 125 Hz) on 127.0.0.1, stepped in real time by a thread of the test; a ProcessHost with the bridge and a
 // probe component that reads robot/state and writes commands. DDS domains 90..99 and 50..54.
+#include "../../common/host_test_util.hpp"
 #include <pbd/component.hpp>
 #include <pbd/runtime.hpp>
 #include <pbd/ur/kinematics.hpp>
@@ -108,14 +109,7 @@ private:
   uint64_t received_ = 0, control_seq_ = 0;
 };
 
-bool eventually(const std::function<bool()>& pred, std::chrono::milliseconds timeout = 10s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return pred();
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using pbd::test::eventually;
 
 pbd::Composition composition(int domain, const pbd::ursim::Ports& ports,
                              const std::map<std::string, pbd::ParamValue>& extra = {}) {
@@ -150,12 +144,7 @@ pbd::Composition composition(int domain, const pbd::ursim::Ports& ports,
   return c;
 }
 
-pbd::HostOptions options() {
-  pbd::HostOptions o;
-  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? pbd::Logger::Level::Debug : pbd::Logger::Level::Error;
-  o.heartbeat_period_s = 0.5;
-  return o;
-}
+pbd::HostOptions options() { return pbd::test::quiet_host_options(); }
 
 /// A running host with the bridge and the probe, both active.
 struct Rig {

@@ -1,6 +1,7 @@
 // `pbd robot` against the ur10_bridge and the simulated controller over TCP: the CLI (the built `pbd`
 // binary, run as a child process) reads robot/state once and writes robot/control; the effects are read
 // from the bridge's counters and the simulator's ground truth. DDS domains 55..56.
+#include "../../common/host_test_util.hpp"
 #include "sim_thread.hpp"
 
 #include <pbd/runtime.hpp>
@@ -40,14 +41,7 @@ CliRun pbd_cli(const std::string& args) {
   return r;
 }
 
-bool eventually(const std::function<bool()>& pred, std::chrono::milliseconds timeout = 10s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return pred();
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using pbd::test::eventually;
 
 pbd::Composition composition(int domain, const pbd::ursim::Ports& ports) {
   pbd::Composition c;
@@ -70,11 +64,7 @@ pbd::Composition composition(int domain, const pbd::ursim::Ports& ports) {
   return c;
 }
 
-pbd::HostOptions options() {
-  pbd::HostOptions o;
-  o.min_level = pbd::Logger::Level::Error;
-  return o;
-}
+pbd::HostOptions options() { return pbd::test::quiet_host_options(); }
 
 TEST(RobotCli, HelpAndUsageErrorsNeedNoRobot) {
   CliRun h = pbd_cli("robot --help");

@@ -2,6 +2,7 @@
 // (the result does not depend on the machine's load), two simulated robots in one composition (robot ids as
 // keys), the simulated hand in freedrive, the published clock followed by another process, and bad parameters.
 // DDS domains 80..89; controller ports 29999/30001-30004 + port_base 1000..1090.
+#include "../../common/host_test_util.hpp"
 #include <pbd/component.hpp>
 #include <pbd/runtime.hpp>
 #include <pbd/ur/kinematics.hpp>
@@ -192,21 +193,9 @@ private:
 };
 PBD_REGISTER_COMPONENT(ClockFollower)
 
-bool eventually(const std::function<bool()>& pred, std::chrono::milliseconds timeout = 20s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return pred();
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using pbd::test::eventually;
 
-pbd::HostOptions options() {
-  pbd::HostOptions o;
-  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? pbd::Logger::Level::Debug : pbd::Logger::Level::Error;
-  o.heartbeat_period_s = 0.5;
-  return o;
-}
+pbd::HostOptions options() { return pbd::test::quiet_host_options(); }
 
 pbd::ComponentInstance sim(const std::string& robot, const std::string& model, int64_t port_base, bool lockstep,
                            const std::string& clock = "none") {
