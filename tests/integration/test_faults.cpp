@@ -90,7 +90,7 @@ TEST_F(Faults, KilledProcessIsRestartedWhileOthersKeepExchanging) {
 // not restarted), reconnects, and is idle: nothing armed motion at any point.
 TEST_F(Faults, KilledSimulatorIsRestartedAndTheBridgeReconnectsIdle) {
   std::map<std::string, std::string> v{{"DOMAIN", std::to_string(domain_.id())},
-                                       {"PORT_BASE", std::to_string(1100 + domain_.id() % 50 * 10)}};
+                                       {"PORT_BASE", std::to_string(1300 + domain_.id() % 50 * 10)}};   // clear of the ursim and lab tests
   const std::string file = make_composition(*dir_, "ursim_restart.yaml.in", "ursim_restart.yaml", v);
   Child launcher = launch(file, "", *dir_ / "launch.log");
   const pid_t controller = container_pid(launcher, "controller");

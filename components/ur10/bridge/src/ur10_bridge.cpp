@@ -470,10 +470,10 @@ void Ur10Bridge::on_control(const pbd::msg::RobotControl& c) {
       if (core_->freedrive()) {
         return refuse_control("START refused: the arm is in freedrive");
       }
+      if (registers_ && !upload_program()) return;   // the program is in place before anything counts as started
       core_->set_started(true);
       started_.store(true);
       ctx().arm_motion(true);
-      if (registers_ && !upload_program()) return;
       log().info("started: velocity commands accepted");
       return;
     case pbd::msg::ROBOT_STOP:
