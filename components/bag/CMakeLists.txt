@@ -1,0 +1,13 @@
+# pbd::bag — DDS recordings in MCAP (issue 11): the layout shared by the recorder, the player and `pbd bag`
+# (include/pbd/bag/conventions.hpp), on pbd::mcap and pbd::raw's plain types. Needs the framework.
+if(PBD_WITH_FRAMEWORK)
+  add_library(pbd_bag SHARED src/conventions.cpp)
+  add_library(pbd::bag ALIAS pbd_bag)
+  set_target_properties(pbd_bag PROPERTIES EXPORT_NAME bag OUTPUT_NAME pbd_bag)
+  target_include_directories(pbd_bag PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  target_link_libraries(pbd_bag PUBLIC pbd::runtime pbd::mcap PRIVATE pbd::warnings)
+  target_compile_features(pbd_bag PUBLIC cxx_std_17)
+  pbd_export(pbd_bag)
+  install(DIRECTORY include/pbd/bag DESTINATION include/pbd)
+endif()
