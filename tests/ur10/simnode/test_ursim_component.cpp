@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <map>
@@ -78,6 +79,8 @@ public:
     std::array<double, 3> goal{};
     bool tracking = false;
     uint64_t states = 0, tracked_states = 0, gaps = 0, commands = 0;
+    uint64_t repeated = 0, skipped = 0;   // of the gaps: the same state again (dt = 0), states skipped (dt = n period)
+    std::string gap_log;                  // the first gaps: controller times and the state seq
     double last_time = -1, period = 0;
     pbd::msg::RobotState last;
     pbd::msg::TwistCommand cmd;
@@ -123,6 +126,7 @@ private:
     std::lock_guard<std::mutex> l(mu_);
     Robot& r = robots_[s.robot_id()];
     ++r.states;
+    const uint64_t prev_seq = r.last.seq();
     r.last = s;
     if (!r.tracking) {
       r.last_time = -1;
@@ -131,7 +135,14 @@ private:
     if (r.last_time >= 0) {
       const double dt = s.controller_time_s() - r.last_time;
       if (r.period == 0) r.period = dt;
-      if (std::abs(dt - r.period) > 1e-6) ++r.gaps;   // a state missed (or repeated) while commanding
+      if (std::abs(dt - r.period) > 1e-6) {   // a state missed (or repeated) while commanding
+        ++r.gaps;
+        if (std::abs(dt) < 1e-9) ++r.repeated;
+        else if (dt > r.period) ++r.skipped;
+        if (r.gap_log.size() < 400)
+          r.gap_log += " [t " + std::to_string(r.last_time) + " -> " + std::to_string(s.controller_time_s()) + ", seq " +
+                       std::to_string(prev_seq) + " -> " + std::to_string(s.seq()) + "]";
+      }
     }
     r.last_time = s.controller_time_s();
     ++r.tracked_states;
@@ -350,7 +361,11 @@ TEST(UrSimComponent, LockstepClosedLoopAt500HzDoesNotDependOnLoad) {
     }
     // Seen under load: 1-2 of the 1000 states not reaching the tracker (about 1 run in 14; not yet explained,
     // see the issue note). Every step still waited for a command (below) and the motion is unchanged.
-    EXPECT_LE(run->robot.gaps, 2u) << "robot/state missed states while commanding";
+    EXPECT_LE(run->robot.gaps, 2u) << "robot/state missed states while commanding: " << run->robot.repeated
+                                   << " repeated, " << run->robot.skipped << " skipped:" << run->robot.gap_log;
+    if (run->robot.gaps > 0)
+      std::printf("robot/state gaps: %llu (%llu repeated, %llu skipped):%s\n", (unsigned long long)run->robot.gaps,
+                  (unsigned long long)run->robot.repeated, (unsigned long long)run->robot.skipped, run->robot.gap_log.c_str());
     EXPECT_GE(run->robot.tracked_states, steps - 5);
     EXPECT_NEAR(run->robot.period, 0.002, 1e-9);
     EXPECT_GE(run->sim.lockstep_waits + 2, run->sim.steps);   // every step waited for its command
@@ -408,7 +423,7 @@ TEST(UrSimComponent, TwoRobotsInOneCompositionAreKeyedByRobotId) {
     // One tracker serves both streams (125 + 500 Hz): under heavy load it has been seen to miss one state of a
     // stream (1 in ~4 runs at load average > 8; not yet explained, see the issue note). The strict no-gap
     // lockstep claim is LockstepClosedLoopAt500HzDoesNotDependOnLoad's; here a miss stays rare.
-    EXPECT_LE(lab.tracker->robot(r).gaps, 2u) << r;
+    EXPECT_LE(lab.tracker->robot(r).gaps, 2u) << r << ":" << lab.tracker->robot(r).gap_log;
     EXPECT_EQ(lab.bridge(r)->stats().refused_other, 0u) << r;
   }
   // 125 Hz and 500 Hz states, each robot at its own controller's rate.
