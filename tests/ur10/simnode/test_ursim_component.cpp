@@ -78,10 +78,8 @@ public:
   struct Robot {
     std::array<double, 3> goal{};
     bool tracking = false;
-    uint64_t states = 0, tracked_states = 0, gaps = 0, commands = 0;
-    uint64_t repeated = 0, skipped = 0;   // of the gaps: the same state again (dt = 0), states skipped (dt = n period)
-    std::string gap_log;                  // the first gaps: controller times and the state seq
-    double last_time = -1, period = 0;
+    uint64_t states = 0, tracked_states = 0, commands = 0;
+    std::vector<std::pair<double, uint64_t>> tracked;   // controller time and bridge seq of each tracked state
     pbd::msg::RobotState last;
     pbd::msg::TwistCommand cmd;
   };
@@ -126,25 +124,9 @@ private:
     std::lock_guard<std::mutex> l(mu_);
     Robot& r = robots_[s.robot_id()];
     ++r.states;
-    const uint64_t prev_seq = r.last.seq();
     r.last = s;
-    if (!r.tracking) {
-      r.last_time = -1;
-      return;
-    }
-    if (r.last_time >= 0) {
-      const double dt = s.controller_time_s() - r.last_time;
-      if (r.period == 0) r.period = dt;
-      if (std::abs(dt - r.period) > 1e-6) {   // a state missed (or repeated) while commanding
-        ++r.gaps;
-        if (std::abs(dt) < 1e-9) ++r.repeated;
-        else if (dt > r.period) ++r.skipped;
-        if (r.gap_log.size() < 400)
-          r.gap_log += " [t " + std::to_string(r.last_time) + " -> " + std::to_string(s.controller_time_s()) + ", seq " +
-                       std::to_string(prev_seq) + " -> " + std::to_string(s.seq()) + "]";
-      }
-    }
-    r.last_time = s.controller_time_s();
+    if (!r.tracking) return;
+    r.tracked.emplace_back(s.controller_time_s(), s.seq());
     ++r.tracked_states;
     const double kp = 4.0, vmax = 0.2;
     double v[3] = {kp * (r.goal[0] - s.tcp_pose().position().x()), kp * (r.goal[1] - s.tcp_pose().position().y()),
@@ -217,6 +199,10 @@ pbd::ComponentInstance sim(const std::string& robot, const std::string& model, i
               {"model", model},
               {"port_base", port_base},
               {"wait_for_commands", lockstep},
+              // Lockstep holds while the loop answers within this; a test process starved for longer (seen
+              // at load 8 with the test under nice) lets the simulation run free and states overwrite each
+              // other (command_timeouts > 0 then says so). Commands older than their horizon are refused
+              // by the bridge (wall-clock age), so a longer timeout would not help a starved loop.
               {"command_timeout_s", 0.2},
               {"clock", clock}};
   return c;
@@ -296,6 +282,35 @@ std::vector<TruthRow> from_first_command(const std::vector<TruthRow>& rows) {
   return {it, rows.end()};
 }
 
+/// The states a tracker missed or saw twice once the loop was closed. Until the first command reaches the
+/// simulation it runs by the wall clock, and the states of that phase can outrun the tracker (its reader keeps
+/// the newest); from then on every step waits for the command answering the last state, so once the commands
+/// still in flight from that phase are used up (kSettle steps after the first commanded one), the tracker sees
+/// every state exactly once, whatever the load.
+struct Gaps {
+  uint64_t count = 0, repeated = 0, skipped = 0, judged = 0;
+  double min_dt = 1e9;   // smallest step between judged states [s]
+  std::string log;       // the first gaps: controller times and bridge seqs
+};
+Gaps gaps_after(const std::vector<std::pair<double, uint64_t>>& tracked, double first_command_time, double period) {
+  constexpr int kSettle = 10;
+  Gaps g;
+  for (size_t k = 1; k < tracked.size(); ++k) {
+    if (tracked[k - 1].first < first_command_time + kSettle * period - 1e-9) continue;
+    ++g.judged;
+    const double dt = tracked[k].first - tracked[k - 1].first;
+    if (dt > 1e-9) g.min_dt = std::min(g.min_dt, dt);
+    if (std::abs(dt - period) <= 1e-6) continue;
+    ++g.count;
+    if (std::abs(dt) < 1e-9) ++g.repeated;
+    else if (dt > period) ++g.skipped;
+    if (g.log.size() < 400)
+      g.log += " [t " + std::to_string(tracked[k - 1].first) + " -> " + std::to_string(tracked[k].first) + ", seq " +
+               std::to_string(tracked[k - 1].second) + " -> " + std::to_string(tracked[k].second) + "]";
+  }
+  return g;
+}
+
 struct LoopRun {
   std::vector<TruthRow> rows;    // from the first commanded step, `steps` of them
   double reach_time = -1;        // controller time from the first command until within 1 mm of the goal [s]
@@ -359,15 +374,14 @@ TEST(UrSimComponent, LockstepClosedLoopAt500HzDoesNotDependOnLoad) {
       ASSERT_EQ(run->rows[k].step, run->rows[k - 1].step + 1) << "row " << k;
       ASSERT_NEAR(run->rows[k].time - run->rows[k - 1].time, 0.002, 1e-9);
     }
-    // Seen under load: 1-2 of the 1000 states not reaching the tracker (about 1 run in 14; not yet explained,
-    // see the issue note). Every step still waited for a command (below) and the motion is unchanged.
-    EXPECT_LE(run->robot.gaps, 2u) << "robot/state missed states while commanding: " << run->robot.repeated
-                                   << " repeated, " << run->robot.skipped << " skipped:" << run->robot.gap_log;
-    if (run->robot.gaps > 0)
-      std::printf("robot/state gaps: %llu (%llu repeated, %llu skipped):%s\n", (unsigned long long)run->robot.gaps,
-                  (unsigned long long)run->robot.repeated, (unsigned long long)run->robot.skipped, run->robot.gap_log.c_str());
+    // Once the loop is closed, the tracker sees every state exactly once (the phase in which it closes may skip
+    // one: see SimTracker::on_state; that was the 1-2 "missed" states of earlier runs under load).
+    const Gaps g = gaps_after(run->robot.tracked, run->rows.front().time, 0.002);
+    EXPECT_EQ(g.count, 0u) << "robot/state missed states while commanding: " << g.repeated << " repeated, "
+                           << g.skipped << " skipped (" << run->sim.command_timeouts << " command timeouts):" << g.log;
+    EXPECT_GE(g.judged, steps - 20);
     EXPECT_GE(run->robot.tracked_states, steps - 5);
-    EXPECT_NEAR(run->robot.period, 0.002, 1e-9);
+    EXPECT_NEAR(g.min_dt, 0.002, 1e-9);
     EXPECT_GE(run->sim.lockstep_waits + 2, run->sim.steps);   // every step waited for its command
     EXPECT_EQ(run->sim.command_timeouts, 0u);
     // The tool reached the goal (0.13 m away at up to 0.2 m/s, gain 4/s) within 1 mm, on a straight line.
@@ -420,15 +434,15 @@ TEST(UrSimComponent, TwoRobotsInOneCompositionAreKeyedByRobotId) {
       EXPECT_NEAR(p1[0] - p0[0], 0.0, 1.5e-3);
       EXPECT_NEAR(p1[1] - p0[1], -0.08, 2e-3);
     }
-    // One tracker serves both streams (125 + 500 Hz): under heavy load it has been seen to miss one state of a
-    // stream (1 in ~4 runs at load average > 8; not yet explained, see the issue note). The strict no-gap
-    // lockstep claim is LockstepClosedLoopAt500HzDoesNotDependOnLoad's; here a miss stays rare.
-    EXPECT_LE(lab.tracker->robot(r).gaps, 2u) << r << ":" << lab.tracker->robot(r).gap_log;
+    // One tracker serves both streams (125 + 500 Hz), each in lockstep with its own simulator.
+    const double period = std::string(r) == "left" ? 0.008 : 0.002;
+    const Gaps g = gaps_after(lab.tracker->robot(r).tracked, rows.front().time, period);
+    EXPECT_EQ(g.count, 0u) << r << ":" << g.log;
+    EXPECT_GT(g.judged, 50u) << r;
+    EXPECT_NEAR(g.min_dt, period, 1e-9) << r;
     EXPECT_EQ(lab.bridge(r)->stats().refused_other, 0u) << r;
   }
   // 125 Hz and 500 Hz states, each robot at its own controller's rate.
-  EXPECT_NEAR(lab.tracker->robot("left").period, 0.008, 1e-9);
-  EXPECT_NEAR(lab.tracker->robot("right").period, 0.002, 1e-9);
 }
 
 // Kinesthetic teaching in simulation: in freedrive (the bridge's FREEDRIVE_ON, or the teach button) the simulated
