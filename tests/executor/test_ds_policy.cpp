@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -40,6 +42,7 @@ pbd::seds::DsModel linear_model(int d, const Eigen::VectorXd& target, double rat
   m.target = target;
   m.scale = 0.2;
   m.units = d == 3 ? "m" : "rad";
+  m.frame = d == 3 ? "base" : "joints";
   m.stability_margin = pbd::seds::stability_margin(m);
   return m;
 }
@@ -569,6 +572,29 @@ TEST(DsPolicy, JointSpaceExecutionConvergesWithinJointLimits) {
   EXPECT_GT(max_ratio, 0.99);   // the joint speed limit was reached, not merely respected
 }
 
+TEST(DsPolicy, AJointSpaceRolloutAtTheSpeedLimitPassesTheCheck) {
+  // A fast joint model: the rollout runs at the joint speed limit (limited by one common factor) for most of the way;
+  // the check must not refuse the limit itself (it did, by one rounding error, for some goals). Seeded goals.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  int saturated = 0;
+  for (int n = 0; n < 40; ++n) {
+    Loop l;
+    ExecutorConfig cfg;
+    cfg.space = Space::Joint;
+    cfg.joint_speed_fraction = 0.2;
+    cfg.converged_tolerance = 0.0003;
+    DsPolicy p(cfg);
+    Eigen::VectorXd goal(6);
+    for (int i = 0; i < 6; ++i) goal[i] = kHome[i] + u(rng);
+    p.set_model(linear_model(6, goal, 5.0), l.now_ns);
+    const CheckReport rep = check_rollout(*p.evaluator(), cfg, l.in.state, 1.0);
+    EXPECT_TRUE(rep.ok) << "goal " << n << ": " << to_string(rep.reason) << ": " << rep.detail;
+    saturated += rep.max_joint_speed_ratio > 0.999;
+  }
+  EXPECT_GE(saturated, 10);   // the limit was reached (18 of 40 here), so the check saw it
+}
+
 TEST(DsPolicy, TheJointSpaceCheckRefusesAPathPastAJointLimit) {
   Loop l;
   ExecutorConfig cfg;
@@ -585,6 +611,42 @@ TEST(DsPolicy, TheJointSpaceCheckRefusesAPathPastAJointLimit) {
   ASSERT_GT(l.run_until(p, State::Idle, 100), 0);
   EXPECT_EQ(p.status().reason, Reason::JointLimit) << p.status().detail;
   EXPECT_NE(std::string(p.status().detail).find("joint 5 (wrist 3)"), std::string::npos) << p.status().detail;
+}
+
+TEST(DsPolicy, AModelOfTheOtherSpaceIsRefusedWithTheReason) {
+  ExecutorConfig joint;
+  joint.space = Space::Joint;
+  DsPolicy pj(joint);
+  try {   // a TCP model for a joint executor
+    pj.set_model(linear_model(3, vec({0, 0, 0.5}), 1.0), 1);
+    ADD_FAILURE() << "a Cartesian model was accepted for joint execution";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "model 'test': d = 3: must be 6 for joint execution");
+  }
+  auto base6 = linear_model(6, Eigen::VectorXd::Zero(6), 1.0);
+  base6.frame = "base";   // 6 values, but not joint positions
+  try {
+    pj.set_model(base6, 1);
+    ADD_FAILURE() << "a 6-D model in frame base was accepted for joint execution";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "model 'test': frame = 'base': must be 'joints' for joint execution (a model learned on joint "
+                           "positions)");
+  }
+  auto metres6 = linear_model(6, Eigen::VectorXd::Zero(6), 1.0);
+  metres6.units = "m";
+  EXPECT_THROW(pj.set_model(metres6, 1), std::invalid_argument);
+  EXPECT_FALSE(pj.has_model());
+  pj.set_model(linear_model(6, Eigen::VectorXd::Zero(6), 1.0), 1);   // rad, joints: accepted
+  EXPECT_TRUE(pj.has_model());
+
+  DsPolicy pc{ExecutorConfig{}};   // a joint model for a Cartesian executor
+  try {
+    pc.set_model(linear_model(6, Eigen::VectorXd::Zero(6), 1.0), 1);
+    ADD_FAILURE() << "a joint model was accepted for cartesian execution";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "model 'test': d = 6: must be 3 for cartesian execution");
+  }
+  EXPECT_FALSE(pc.has_model());
 }
 
 TEST(DsPolicy, TheRealTimePathNeverAllocates) {

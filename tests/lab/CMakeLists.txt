@@ -1,5 +1,5 @@
 # The lab's DDS adapters and the simulated lab (issue 9): IDL conversions, component adapters over DDS, the whole
-# teach → learn → run loop in lockstep on the simulated UR10. DDS domains 60..79 and 230..232; ursim port_base 1200..1290.
+# teach → learn → run loop in lockstep on the simulated UR10. DDS domains 60..79, 230..232 and 45; ursim port_base 1200..1290 and 1500.
 file(GLOB PBD_LAB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 list(SORT PBD_LAB_TEST_SOURCES)
 pbd_add_gtest(lab_tests SOURCES ${PBD_LAB_TEST_SOURCES}

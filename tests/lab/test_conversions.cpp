@@ -99,9 +99,11 @@ TEST(LabConversions, DemonstrationKeepsOrientationAndJoints) {
   const pbd::preprocessor::RawDemo r = pbd::lab::from_msg(m);
   EXPECT_EQ(r.index, 3);
   EXPECT_EQ(r.positions, d.positions);
+  EXPECT_EQ(r.joints, d.joints);   // the preprocessor's input: joints trains on these
   const pbd::msg::Demonstration j = pbd::lab::to_msg(d, true);
   EXPECT_EQ(j.dim(), 6u);
   EXPECT_EQ(j.units(), "rad");
+  EXPECT_EQ(j.frame(), "joints");
   EXPECT_EQ(j.positions(), d.joints);
 }
 

@@ -6,6 +6,8 @@
 // model on models/ds, and the lab runner executes it from every new start pose: each converges within 1 mm.
 // Then the same lab with the demonstrations replayed from the recorded files (replay_lab.yaml: demo_player replaces
 // teacher + recorder). DDS domains 230 and 60; ursim port_base 1200 and 1230.
+#include "sim_lab_util.hpp"
+
 #include <pbd/composition_loader.hpp>
 #include <pbd/runtime.hpp>
 
@@ -23,37 +25,11 @@
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
+using pbd::test::find_component;
+using pbd::test::read_csv;
+
 namespace {
-
-pbd::HostOptions options() {
-  pbd::HostOptions o;
-  o.min_level = std::getenv("PBD_TEST_VERBOSE") ? pbd::Logger::Level::Debug : pbd::Logger::Level::Warn;
-  o.heartbeat_period_s = 1.0;
-  return o;
-}
-
-pbd::ComponentInstance* find(pbd::Composition& c, const std::string& name) {
-  for (auto& p : c.processes)
-    for (auto& i : p.components)
-      if (i.name == name) return &i;
-  return nullptr;
-}
-
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream f(p);
-  std::string line;
-  std::getline(f, line);   // header
-  while (std::getline(f, line)) {
-    std::vector<std::string> cols;
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cols.push_back(c);
-    rows.push_back(cols);
-  }
-  return rows;
-}
-
+pbd::ComponentInstance* find(pbd::Composition& c, const std::string& name) { return find_component(c, name); }
 }  // namespace
 
 TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
@@ -68,18 +44,7 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   find(c, "runner")->params["report_dir"] = out.string();
   find(c, "runner")->params["end_launch"] = false;
   ASSERT_GE(c.processes.size(), 3u);
-  std::vector<std::unique_ptr<pbd::ProcessHost>> hosts;
-  for (const auto& p : c.processes) {   // in the composition's order: the simulator (the clock) first
-    hosts.push_back(std::make_unique<pbd::ProcessHost>(c, p.name, options()));
-    const pbd::StartReport r = hosts.back()->start();
-    ASSERT_TRUE(r.ok) << p.name << ": " << r.str();
-  }
-  // Hang guard only (the loop itself runs on the simulated clock): the report appears when every start ran.
-  const auto give_up = std::chrono::steady_clock::now() + 300s;
-  while (!fs::exists(out / "report.csv") && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(50ms);
-  std::this_thread::sleep_for(200ms);   // report.md / the plot are written right before report.csv's close
-  for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();
-  ASSERT_TRUE(fs::exists(out / "report.csv")) << "no report";
+  ASSERT_TRUE(pbd::test::run_lab_until_report(c, out / "report.csv")) << "no report";
 
   // demonstrations recorded from the simulated arm, each written at once
   const int64_t n = std::get<int64_t>(find(c, "teacher")->params.at("demos"));
@@ -97,8 +62,8 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   std::ifstream md(out / "report.md");
   std::printf("%s\n", std::string((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>()).c_str());
   for (const auto& r : rows) {
-    ASSERT_EQ(r.size(), 10u);
-    EXPECT_EQ(r[4], "1") << "start " << r[0] << ": " << r[9];
+    ASSERT_EQ(r.size(), 11u);
+    EXPECT_EQ(r[4], "1") << "start " << r[0] << ": " << r[10];
     EXPECT_LE(std::stod(r[6]), 0.001) << "start " << r[0];
   }
   EXPECT_GT(fs::file_size(out / "sim_lab.png"), 1000u);
@@ -113,23 +78,12 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   find(r, "trainer")->params["model_dir"] = (out / "replay" / "models").string();
   find(r, "runner")->params["report_dir"] = (out / "replay").string();
   find(r, "runner")->params["end_launch"] = false;
-  hosts.clear();
-  for (const auto& p : r.processes) {
-    hosts.push_back(std::make_unique<pbd::ProcessHost>(r, p.name, options()));
-    const pbd::StartReport rep = hosts.back()->start();
-    ASSERT_TRUE(rep.ok) << p.name << ": " << rep.str();
-  }
-  const auto give_up2 = std::chrono::steady_clock::now() + 300s;
-  while (!fs::exists(out / "replay" / "report.csv") && std::chrono::steady_clock::now() < give_up2)
-    std::this_thread::sleep_for(50ms);
-  std::this_thread::sleep_for(200ms);
-  for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();
-  ASSERT_TRUE(fs::exists(out / "replay" / "report.csv")) << "no replay report";
+  ASSERT_TRUE(pbd::test::run_lab_until_report(r, out / "replay" / "report.csv")) << "no replay report";
   const auto replayed = read_csv(out / "replay" / "report.csv");
   ASSERT_EQ(replayed.size(), starts);
   for (const auto& row : replayed) {
-    ASSERT_EQ(row.size(), 10u);
-    EXPECT_EQ(row[4], "1") << "replay start " << row[0] << ": " << row[9];
+    ASSERT_EQ(row.size(), 11u);
+    EXPECT_EQ(row[4], "1") << "replay start " << row[0] << ": " << row[10];
     EXPECT_LE(std::stod(row[6]), 0.001) << "replay start " << row[0];
   }
   fs::remove_all(out);

@@ -233,3 +233,50 @@ TEST(Preprocessor, ConfigErrorsNameFieldValueAndLimit) {
   bad.demo_indices = {0};
   EXPECT_THROW(to_demo_set(bad), pbd::seds::Error);
 }
+
+TEST(Preprocessor, JointInputTrainsOnTheJointPositionsAndRefusesADemoWithoutThem) {
+  std::mt19937 rng(5);
+  auto demos = good_demos(4, rng);
+  // joints: a smooth 6-D path per demo on the same samples (distinct from the TCP positions), all to one end
+  for (RawDemo& d : demos) {
+    const double off = 0.02 * d.index;
+    for (uint32_t j = 0; j < d.length; ++j) {
+      const double s = static_cast<double>(j) / (d.length - 1);
+      for (int c = 0; c < 6; ++c) d.joints.push_back(-1.0 + 0.3 * c + (1 - s) * (0.4 + off) * (c % 2 ? 1 : -1));
+    }
+    d.velocities.assign(d.positions.size(), 0.0);   // TCP velocities: not used in joint space
+  }
+  demos[2].joints.resize(demos[2].joints.size() - 6);   // one sample short
+  PreprocessorConfig cfg;
+  cfg.input = Input::Joints;
+  cfg.max_end_distance = 0.01;   // [rad] here
+  const Result r = process("angle", demos, cfg);
+  ASSERT_TRUE(r.ok) << r.summary;
+  EXPECT_EQ(r.accepted, (std::vector<int32_t>{0, 1, 3}));
+  ASSERT_EQ(r.refused.size(), 1u);
+  EXPECT_EQ(r.refused[0].index, 2);
+  EXPECT_EQ(r.refused[0].reason, Reason::BadLayout);
+  EXPECT_NE(r.refused[0].detail.find("input = joints: " + std::to_string(6 * demos[2].length - 6) + " joint values"),
+            std::string::npos)
+      << r.refused[0].detail;
+  const TrainingSetMsg& m = r.message;
+  EXPECT_EQ(m.dim, 6u);
+  EXPECT_EQ(m.units, "rad");
+  EXPECT_EQ(m.frame, kJointFrame);
+  ASSERT_EQ(m.target.size(), 6u);
+  for (int c = 0; c < 6; ++c) EXPECT_NEAR(m.target[c], -1.0 + 0.3 * c, 1e-9) << c;
+  // the trainer's view: the first sample of demo 0 is its first joint sample (trimming keeps the moving start)
+  const pbd::seds::DemoSet s = to_demo_set(m);
+  ASSERT_EQ(s.demos.size(), 3u);
+  EXPECT_EQ(s.dim(), 6);
+  EXPECT_EQ(s.units, "rad");
+  EXPECT_EQ(s.frame, "joints");
+  EXPECT_NEAR(s.demos[0].pos(1, s.demos[0].pos.cols() - 1), demos[0].joints[demos[0].joints.size() - 5], 1e-9);
+  bool recorded = false;
+  for (const auto& kv : m.preprocessing) recorded |= kv.first == "input" && kv.second == "joints";
+  EXPECT_TRUE(recorded);
+  // expected_dim other than 6 cannot go with joint input
+  cfg.expected_dim = 3;
+  EXPECT_THROW(validate(cfg), std::invalid_argument);
+  EXPECT_THROW(parse_input("tcp"), std::invalid_argument);
+}

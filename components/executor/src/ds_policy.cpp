@@ -359,7 +359,10 @@ struct Rollout {
       }
     }
     rep.max_joint_speed_ratio = std::max(rep.max_joint_speed_ratio, ratio);
-    if (!(ratio <= 1.0)) {
+    // 1e-9 of slack: a joint-space command limited to the limit by one common factor (limit_each) lands on it only
+    // to rounding (|v_i| / (|v_i| / lim_i) can be lim_i + 1 ulp); a real excess (a Cartesian path near a
+    // singularity) is far larger.
+    if (!(ratio <= 1.0 + 1e-9)) {
       std::snprintf(rep.detail, sizeof rep.detail,
                     "predicted joint %d (%s) speed %.4g rad/s at t = %.3g s exceeds its limit %.4g rad/s", worst,
                     ur::joint_name(worst), std::fabs(qd[worst]), t, jmax[worst]);
@@ -411,6 +414,12 @@ void DsPolicy::set_model(const pbd::seds::DsModel& model, int64_t stamp_ns) {
   if (cfg_.space == Space::Cartesian && !(model.frame == "base" || model.frame.empty()))
     throw std::invalid_argument("model '" + model.name + "': frame = '" + model.frame +
                                 "': must be 'base' for cartesian execution");
+  if (cfg_.space == Space::Joint && !(model.units == "rad" || model.units.empty()))
+    throw std::invalid_argument("model '" + model.name + "': units = '" + model.units +
+                                "': must be 'rad' for joint execution (a model learned on joint positions)");
+  if (cfg_.space == Space::Joint && !(model.frame == "joints" || model.frame.empty()))
+    throw std::invalid_argument("model '" + model.name + "': frame = '" + model.frame +
+                                "': must be 'joints' for joint execution (a model learned on joint positions)");
   std::unique_ptr<pbd::seds::DsEvaluator> ds;
   try {
     ds = std::make_unique<pbd::seds::DsEvaluator>(model);

@@ -27,7 +27,7 @@ pbd::msg::Demonstration to_msg(const pbd::recorder::Demonstration& d, bool joint
   m.dataset(d.dataset);
   m.index(d.index);
   m.robot_id(d.robot_id);
-  m.frame(d.frame);
+  m.frame(joints_as_positions ? pbd::preprocessor::kJointFrame : d.frame);
   m.units(joints_as_positions ? "rad" : d.units);
   m.dim(joints_as_positions ? 6 : 3);
   m.length(static_cast<uint32_t>(d.length()));
@@ -54,6 +54,7 @@ pbd::preprocessor::RawDemo from_msg(const pbd::msg::Demonstration& m) {
   r.positions = m.positions();
   r.velocities = m.velocities();
   r.source = m.source();
+  r.joints = m.joints();
   return r;
 }
 

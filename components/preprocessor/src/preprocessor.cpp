@@ -91,7 +91,17 @@ const char* to_string(Reason r) {
   return "?";
 }
 
+const char* to_string(Input i) { return i == Input::Joints ? "joints" : "positions"; }
+
+Input parse_input(const std::string& name) {
+  if (name == "positions") return Input::Positions;
+  if (name == "joints") return Input::Joints;
+  throw std::invalid_argument("preprocessor parameter input = '" + name + "': must be 'positions' or 'joints'");
+}
+
 void validate(const PreprocessorConfig& c) {
+  if (c.input == Input::Joints && c.expected_dim != 0 && c.expected_dim != 6)
+    bad("expected_dim", c.expected_dim, "0 or 6 with input = joints");
   if (c.expected_dim < 0 || c.expected_dim > 7) bad("expected_dim", c.expected_dim, "0 (automatic) or 1..7");
   if (c.min_points < 3) bad("min_points", c.min_points, ">= 3");
   if (c.min_demos < 1) bad("min_demos", c.min_demos, ">= 1");
@@ -109,9 +119,30 @@ void validate(const PreprocessorConfig& c) {
   if (o.scale_mode == pbd::seds::ScaleMode::Fixed && !(o.fixed_scale > 0)) bad("fixed_scale", o.fixed_scale, "> 0");
 }
 
-Result process(const std::string& dataset, const std::vector<RawDemo>& demos, const PreprocessorConfig& cfg) {
+Result process(const std::string& dataset, const std::vector<RawDemo>& raw, const PreprocessorConfig& cfg) {
   Result r;
   try {
+    // 0. joint space: the joints are the trajectory (a demo without them has a bad layout, refused below)
+    std::vector<RawDemo> in_joints;
+    if (cfg.input == Input::Joints) {
+      in_joints.reserve(raw.size());
+      for (const RawDemo& d : raw) {
+        RawDemo j;
+        j.dataset = d.dataset;
+        j.index = d.index;
+        j.robot_id = d.robot_id;
+        j.frame = kJointFrame;
+        j.units = "rad";
+        j.dim = 6;
+        j.length = d.length;
+        j.start_stamp_ns = d.start_stamp_ns;
+        j.time_s = d.time_s;
+        j.positions = d.joints;   // sizes checked with the layout below (length × 6)
+        j.source = d.source;
+        in_joints.push_back(std::move(j));
+      }
+    }
+    const std::vector<RawDemo>& demos = cfg.input == Input::Joints ? in_joints : raw;
     // 1. per-demo checks
     std::vector<int> dims;
     for (const RawDemo& d : demos) dims.push_back(static_cast<int>(d.dim));
@@ -132,6 +163,12 @@ Result process(const std::string& dataset, const std::vector<RawDemo>& demos, co
       const size_t n = d.time_s.size();
       if (static_cast<int>(d.dim) != dim) {
         refuse(d.index, Reason::WrongDimension, "dim = " + std::to_string(d.dim) + ", the dataset's is " + std::to_string(dim));
+        continue;
+      }
+      if (cfg.input == Input::Joints && d.positions.size() != n * 6) {
+        refuse(d.index, Reason::BadLayout, "input = joints: " + std::to_string(d.positions.size()) +
+                                               " joint values for " + std::to_string(n) + " samples (expected " +
+                                               std::to_string(n * 6) + ": length × 6)");
         continue;
       }
       if (dim < 1 || dim > 7 || n != d.length || d.positions.size() != n * d.dim ||
@@ -314,7 +351,8 @@ Result process(const std::string& dataset, const std::vector<RawDemo>& demos, co
         m.velocities.push_back(ts.xd(k, j) * ts.scale);
       }
     if (opt.resample == pbd::seds::ResampleMode::Time && !cands.empty()) m.dt_s = dt_sum / static_cast<double>(cands.size());
-    m.preprocessing = {{"velocity", velocity_name(opt.velocity)},
+    m.preprocessing = {{"input", to_string(cfg.input)},
+                       {"velocity", velocity_name(opt.velocity)},
                        {"trim_speed", num(opt.trim_speed)},
                        {"resample", resample_name(opt.resample)},
                        {"resample_points", std::to_string(opt.resample_points)},
@@ -326,7 +364,7 @@ Result process(const std::string& dataset, const std::vector<RawDemo>& demos, co
                        {"record", ts.preprocessing}};
     std::string refused;
     for (const Refusal& f : r.refused) refused += (refused.empty() ? "" : ",") + std::to_string(f.index);
-    m.preprocessing[8].second = refused;
+    m.preprocessing[9].second = refused;
     r.training = std::move(ts);
     r.ok = true;
     r.summary = dataset + ": " + std::to_string(r.accepted.size()) + " demonstration(s) preprocessed, " +

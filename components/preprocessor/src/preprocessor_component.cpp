@@ -14,6 +14,7 @@ namespace pbd::preprocessor {
 
 struct PreprocessorParams {
   std::string dataset;                 // empty: every dataset
+  std::string input = "positions";
   std::string velocity = "savitzky_golay";
   int64_t sg_window = 9;
   double trim_speed = 0.02;
@@ -34,6 +35,9 @@ public:
     d.type("preprocessor", "Turns the raw demonstrations of a dataset into a training set (the learning core's "
                            "preprocessing); bad demonstrations are refused by index with the reason, the rest go through")
         .param("dataset", &Params::dataset, "only this dataset (empty: every dataset)")
+        .choice("input", &Params::input, {"positions", "joints"},
+                "trajectory of a demo: its positions (TCP), or its joint positions (d = 6, rad, frame joints: a "
+                "joint-space model)")
         .choice("velocity", &Params::velocity, {"forward_difference", "savitzky_golay"}, "velocity estimator")
         .param("sg_window", &Params::sg_window, "samples", 5.0, 101.0, "Savitzky-Golay window (odd)")
         .param("trim_speed", &Params::trim_speed, "1", 0.0, 1.0, "trim still ends below this fraction of the peak speed")
@@ -66,6 +70,7 @@ public:
     c.options.resample_points = static_cast<int>(p.resample_points);
     c.options.subsample = static_cast<int>(p.subsample);
     c.options.scale_mode = p.scale == "none" ? ScaleMode::None : p.scale == "max_distance" ? ScaleMode::MaxDistance : ScaleMode::Rms;
+    c.input = parse_input(p.input);
     c.expected_dim = static_cast<int>(p.expected_dim);
     c.min_points = static_cast<int>(p.min_points);
     c.min_demos = static_cast<int>(p.min_demos);

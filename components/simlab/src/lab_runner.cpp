@@ -10,6 +10,10 @@
 // started its process to shut the lab down (SIGTERM to the parent, only if the parent is `pbd launch`), so the
 // launch exits by itself (0 if every process ended well).
 //
+// A joint-space model (d = 6, frame "joints": the executor's `space: joint`) runs the same way; its final error is
+// reported in joint terms (‖q − q*‖ [rad], the executor's own convergence measure) next to the TCP error (‖TCP −
+// FK(q*)‖ [m]), and the plot shows the demonstrations and executed paths in the two joints that move most.
+//
 // All waiting is on the process clock (the simulator's, in lockstep): the result does not depend on the load.
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
@@ -26,6 +30,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <unistd.h>
@@ -49,11 +54,13 @@ struct RunResult {
   V3 start{};
   bool converged = false;
   double time_to_converge_s = 0;     // from EXECUTOR_START to CONVERGED (check included) [s]
-  double final_error_m = 0;          // ‖TCP − target‖ when converged [m]
+  double final_error_m = 0;          // ‖TCP − target‖ when converged [m] (joint model: target = FK(q*))
+  double final_joint_error_rad = std::numeric_limits<double>::quiet_NaN();   // joint model: ‖q − q*‖ [rad]
   double mean_deviation_m = 0;       // mean distance of the path to the nearest demonstrated sample [m]
   double max_deviation_m = 0;
   std::string outcome;               // "converged", or what went wrong
   std::vector<V3> path;
+  std::vector<std::array<double, 6>> joint_path;   // q along the execution [rad]
 };
 
 struct LabRunnerParams {
@@ -118,6 +125,9 @@ public:
       if (phase_ == Phase::Run) {
         const auto& p = s.tcp_pose().position();
         current_.path.push_back({p.x(), p.y(), p.z()});
+        std::array<double, 6> q{};
+        for (int i = 0; i < 6; ++i) q[i] = s.q()[i];
+        current_.joint_path.push_back(q);
       }
     });
     model_in_.on_sample([this](const pbd::msg::DsModel& m, const pbd::SampleInfo&) {
@@ -160,6 +170,10 @@ private:
   enum class Phase { WaitModel, Move, Settle, Run, Final, Done };
 
   double now() const { return clock().now_s(); }
+  bool joint_model() const { return model_.model.d == 6; }
+  const pbd::ur::Arm& arm() const {
+    return pbd::ur::arm(params().arm == "ur10e" ? pbd::ur::Model::UR10e : pbd::ur::Model::UR10);
+  }
   V3 tcp() const {
     const auto& p = state_.tcp_pose().position();
     return {p.x(), p.y(), p.z()};
@@ -208,6 +222,7 @@ private:
       case Phase::Settle:
         if (t >= 0.2) {
           current_.path.clear();
+          current_.joint_path.clear();
           executor(pbd::msg::EXECUTOR_START);
           status_seen_ = false;
           run_start_ = now();
@@ -236,8 +251,20 @@ private:
       case Phase::Final:
         if (t >= params().settle_s) {
           const auto& tg = status_.target();
-          const V3 target{tg.size() >= 3 ? tg[0] : 0, tg.size() >= 3 ? tg[1] : 0, tg.size() >= 3 ? tg[2] : 0};
-          current_.final_error_m = dist(tcp(), target);
+          if (joint_model() && tg.size() == 6) {   // q* → the TCP target by forward kinematics
+            pbd::ur::Vec6 qt;
+            double e2 = 0;
+            for (int i = 0; i < 6; ++i) {
+              qt[i] = tg[i];
+              e2 += (state_.q()[i] - tg[i]) * (state_.q()[i] - tg[i]);
+            }
+            const pbd::ur::Vec6 x = pbd::ur::forward_pose(arm(), qt);
+            current_.final_joint_error_rad = std::sqrt(e2);
+            current_.final_error_m = dist(tcp(), {x[0], x[1], x[2]});
+          } else {
+            const V3 target{tg.size() >= 3 ? tg[0] : 0, tg.size() >= 3 ? tg[1] : 0, tg.size() >= 3 ? tg[2] : 0};
+            current_.final_error_m = dist(tcp(), target);
+          }
           finish_run("converged");
         }
         return;
@@ -257,7 +284,7 @@ private:
     current_ = RunResult{};
     for (int i = 0; i < 3; ++i) current_.start[i] = first_start_[i] + p.start_offsets[3 * j + i];
     // joints of the start pose: damped least squares from the current configuration (no IK branch change)
-    const pbd::ur::Arm& arm = pbd::ur::arm(params().arm == "ur10e" ? pbd::ur::Model::UR10e : pbd::ur::Model::UR10);
+    const pbd::ur::Arm& arm = this->arm();
     pbd::ur::Vec6 q;
     for (int i = 0; i < 6; ++i) q[i] = state_.q()[i];
     for (int it = 0; it < 200; ++it) {
@@ -295,7 +322,9 @@ private:
     }
     log().info("start " + std::to_string(results_size()) + ": " + outcome +
                (current_.converged ? " in " + fmt("%.2f", current_.time_to_converge_s) + " s, final error " +
-                                         fmt("%.3f", 1000 * current_.final_error_m) + " mm"
+                                         fmt("%.3f", 1000 * current_.final_error_m) + " mm" +
+                                         (joint_model() ? " (" + fmt("%.2e", current_.final_joint_error_rad) + " rad in q)"
+                                                        : std::string())
                                    : std::string()));
     const bool last = results_size() + 1 >= params().start_offsets.size() / 3;
     if (!(last && params().hold_last && current_.converged)) executor(pbd::msg::EXECUTOR_STOP);
@@ -314,20 +343,25 @@ private:
   void write_report() {
     std::vector<RunResult> rs = results();
     std::ostringstream o;
-    o << "| start | start position [m] | outcome | time to converge [s] | final error [mm] | deviation from the demos mean / max [mm] |\n"
-      << "|---|---|---|---|---|---|\n";
+    const bool joint = joint_model();
+    o << "| start | start position [m] | outcome | time to converge [s] | final error [mm] |"
+      << (joint ? " final error in q [mrad] |" : "") << " deviation from the demos mean / max [mm] |\n"
+      << "|---|---|---|---|---|---|" << (joint ? "---|" : "") << "\n";
     int converged = 0;
     for (size_t j = 0; j < rs.size(); ++j) {
       const RunResult& r = rs[j];
       converged += r.converged;
       o << "| " << j << " | (" << fmt("%.3f", r.start[0]) << ", " << fmt("%.3f", r.start[1]) << ", " << fmt("%.3f", r.start[2])
         << ") | " << r.outcome << " | " << (r.converged ? fmt("%.2f", r.time_to_converge_s) : "-") << " | "
-        << (r.converged ? fmt("%.3f", 1000 * r.final_error_m) : "-") << " | " << fmt("%.1f", 1000 * r.mean_deviation_m)
+        << (r.converged ? fmt("%.3f", 1000 * r.final_error_m) : "-") << " | "
+        << (joint ? (r.converged ? fmt("%.3f", 1000 * r.final_joint_error_rad) : std::string("-")) + " | " : std::string())
+        << fmt("%.1f", 1000 * r.mean_deviation_m)
         << " / " << fmt("%.1f", 1000 * r.max_deviation_m) << " |\n";
     }
     const std::string table = o.str();
     std::string head = "Simulated lab: " + std::to_string(demos_.size()) + " demonstrations, model " + model_.model.name +
-                       " (K = " + std::to_string(model_.model.k()) + "), " + std::to_string(converged) + " of " +
+                       " (K = " + std::to_string(model_.model.k()) +
+                       (joint ? ", joint space: d = 6 [rad]" : "") + "), " + std::to_string(converged) + " of " +
                        std::to_string(rs.size()) + " executions converged; last demonstration → model published: " +
                        fmt("%.2f", std::chrono::duration<double>(model_wall_ - last_demo_wall_).count()) + " s wall (" +
                        fmt("%.2f", model_sim_ - last_demo_sim_) + " s simulated)\n\n";
@@ -338,34 +372,54 @@ private:
         std::filesystem::create_directories(dir);
         std::ofstream(dir + "/report.md") << "# " << head << table;
         std::ofstream csv(dir + "/report.csv");
-        csv << "start,x,y,z,converged,time_to_converge_s,final_error_m,mean_deviation_m,max_deviation_m,outcome\n";
+        csv << "start,x,y,z,converged,time_to_converge_s,final_error_m,mean_deviation_m,max_deviation_m,"
+               "final_joint_error_rad,outcome\n";
         for (size_t j = 0; j < rs.size(); ++j) {
           const RunResult& r = rs[j];
           csv << j << "," << r.start[0] << "," << r.start[1] << "," << r.start[2] << "," << r.converged << ","
               << r.time_to_converge_s << "," << r.final_error_m << "," << r.mean_deviation_m << "," << r.max_deviation_m << ","
-              << r.outcome << "\n";
+              << r.final_joint_error_rad << "," << r.outcome << "\n";
         }
+        // the plot in the model's space: TCP positions, or joint positions for a joint model
+        const int d = joint ? 6 : 3;
         pbd::seds::DemoSet demos;
         demos.name = model_.model.name;
+        demos.units = model_.model.units;
+        demos.frame = model_.model.frame;
         for (const auto& kv : demos_) {
           pbd::seds::Demo dm;
           const auto& m = kv.second;
           const size_t n = m.length();
-          dm.pos.resize(3, static_cast<Eigen::Index>(n));
+          if (joint && m.joints().size() != 6 * n) continue;
+          dm.pos.resize(d, static_cast<Eigen::Index>(n));
           dm.t = m.time_s();
           for (size_t i = 0; i < n; ++i)
-            for (int c = 0; c < 3; ++c) dm.pos(c, static_cast<Eigen::Index>(i)) = m.positions()[3 * i + c];
+            for (int c = 0; c < d; ++c)
+              dm.pos(c, static_cast<Eigen::Index>(i)) = joint ? m.joints()[6 * i + c] : m.positions()[3 * i + c];
           dm.source = "demo " + std::to_string(kv.first);
           demos.demos.push_back(std::move(dm));
         }
         std::vector<Eigen::MatrixXd> paths;
         for (const RunResult& r : rs) {
-          Eigen::MatrixXd x(3, static_cast<Eigen::Index>(r.path.size()));
-          for (size_t i = 0; i < r.path.size(); ++i)
-            for (int c = 0; c < 3; ++c) x(c, static_cast<Eigen::Index>(i)) = r.path[i][c];
-          if (r.path.size() >= 2) paths.push_back(x);
+          const size_t n = joint ? r.joint_path.size() : r.path.size();
+          Eigen::MatrixXd x(d, static_cast<Eigen::Index>(n));
+          for (size_t i = 0; i < n; ++i)
+            for (int c = 0; c < d; ++c) x(c, static_cast<Eigen::Index>(i)) = joint ? r.joint_path[i][c] : r.path[i][c];
+          if (n >= 2) paths.push_back(x);
         }
         pbd::seds::PlotOptions po;
+        if (joint) {   // the two joints that move most over the demonstrations
+          std::array<double, 6> range{};
+          for (const auto& dm : demos.demos)
+            for (int c = 0; c < 6; ++c) range[c] = std::max(range[c], dm.pos.row(c).maxCoeff() - dm.pos.row(c).minCoeff());
+          int a = 0;
+          for (int c = 1; c < 6; ++c)
+            if (range[c] > range[a]) a = c;
+          int b = a == 0 ? 1 : 0;
+          for (int c = 0; c < 6; ++c)
+            if (c != a && range[c] > range[b]) b = c;
+          po.dims = {{std::min(a, b), std::max(a, b)}};
+        }
         po.title = "sim_lab: demonstrations (" + std::to_string(demos.demos.size()) + "), streamlines, executed paths (" +
                    std::to_string(paths.size()) + ")";
         po.reproductions_label = "executed robot paths (new starts)";

@@ -68,7 +68,7 @@ struct Rollout;   // the pre-execution check's rollout (ds_policy.cpp)
 /// What the model's state is and what is commanded.
 enum class Space {
   Cartesian,   ///< model on the TCP position (d = 3, m, base frame) → twist (speedl)
-  Joint        ///< model on the joint positions (d = 6, rad) → joint velocities (speedj)
+  Joint        ///< model on the joint positions (d = 6, rad, frame "joints") → joint velocities (speedj)
 };
 const char* to_string(Space s);
 /// "cartesian" / "joint"; throws std::invalid_argument otherwise.
@@ -227,7 +227,7 @@ public:
   const ExecutorConfig& config() const { return cfg_; }
 
   // ---- setup path (may allocate; not concurrent with step) ----
-  /// Installs a model (models/ds). Throws std::invalid_argument for a model that does not fit the space (d, units)
+  /// Installs a model (models/ds). Throws std::invalid_argument for a model that does not fit the space (d, units, frame: a joint model for a Cartesian executor or the other way round, by reason)
   /// or fails validation. A running policy stops (ModelReplaced): a new model needs a new start and check.
   void set_model(const pbd::seds::DsModel& model, int64_t stamp_ns);
   bool has_model() const { return static_cast<bool>(ds_); }

@@ -26,9 +26,10 @@
 
 namespace pbd::lab {
 
-/// recorder → demos/raw: positions (dim 3, or the joints with dim 6 when `joints_as_positions`), orientations, joints.
+/// recorder → demos/raw: positions (dim 3, or the joints with dim 6, units rad, frame "joints" when
+/// `joints_as_positions`), orientations, joints.
 pbd::msg::Demonstration to_msg(const pbd::recorder::Demonstration& demo, bool joints_as_positions = false);
-/// demos/raw → the preprocessor's input.
+/// demos/raw → the preprocessor's input (joints included: the preprocessor's `input: joints` trains on them).
 pbd::preprocessor::RawDemo from_msg(const pbd::msg::Demonstration& msg);
 
 /// preprocessor → demos/processed (the scale is taken from the preprocessing record's `scale` entry).

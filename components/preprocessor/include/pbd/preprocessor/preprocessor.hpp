@@ -8,6 +8,10 @@
 //   Result r = pre.process(dataset);              // never throws: refusals by index, the rest go through
 //   if (r.ok) publish(r.message);                 // TrainingSetMsg maps 1:1 to the IDL TrainingSet
 //
+// Input::Joints (parameter `input: joints`): the demonstrations' joint positions (Demonstration.joints, N × 6) are
+// the trajectory instead of `positions`: dim 6, units "rad", frame "joints" (kJointFrame), recorded velocities
+// ignored (they are the TCP's); everything below then applies in joint space (max_end_distance in rad).
+//
 // Refusals (Result::refused, each with the demo index, the reason and a sentence naming the value and limit):
 //   wrong dimension (dim differs from expected_dim, or from the most common one among the dataset's demos when
 //   expected_dim = 0), bad layout (array sizes do not match length × dim), too short (< min_points samples),
@@ -44,6 +48,7 @@ struct RawDemo {
   std::vector<double> positions;     ///< length × dim [units]
   std::vector<double> velocities;    ///< length × dim [units/s], or empty
   std::string source;
+  std::vector<double> joints;        ///< length × 6 joint positions [rad] on the same samples, or empty
 };
 
 /// The demos/processed sample (the IDL TrainingSet, 1:1).
@@ -63,8 +68,22 @@ struct TrainingSetMsg {
   int64_t stamp_ns = 0;
 };
 
+/// What a demonstration's trajectory is taken from.
+enum class Input {
+  Positions,   ///< RawDemo::positions (dim, units and frame as recorded: the TCP position for a robot's demos)
+  Joints       ///< RawDemo::joints: d = 6, units "rad", frame "joints" (a joint-space model); velocities re-estimated
+};
+const char* to_string(Input i);
+/// "positions" / "joints"; throws std::invalid_argument naming the value otherwise.
+Input parse_input(const std::string& name);
+
+/// Frame name of joint-space data (TrainingSet / DsModel `frame` when the positions are joint positions [rad]).
+inline constexpr const char* kJointFrame = "joints";
+
 /// Parameters (the component's, 1:1).
 struct PreprocessorConfig {
+  Input input = Input::Positions;    ///< Joints: each demo's joint positions are its trajectory (a demo without
+                                     ///< them is refused: bad layout); expected_dim must then be 0 or 6
   pbd::seds::PreprocessOptions options;   ///< the learning core's preprocessing (its end_tolerance check is replaced
                                           ///< by max_end_distance: a far demo is refused, not the whole set)
   int expected_dim = 0;              ///< 0 = the most common dimension of the dataset; else 1..7
