@@ -126,3 +126,66 @@ inline bool wait_only(const Command& c, const Args& args, double& wait, int& rc)
 }
 
 }  // namespace pbd::cli::fw
+
+#include <pbd/runtime.hpp>
+
+#include <atomic>
+#include <csignal>
+
+namespace pbd::cli::fw {
+
+/// A composition of one process `pbd_cli` holding `component`, on the target's domain and machines (the live
+/// commands: pbd run / teach / train --watch host their one component this way).
+inline pbd::Composition cli_composition(const inspect::Target& target, const pbd::ComponentInstance& component) {
+  pbd::Composition c;
+  c.name = "pbd-cli";
+  c.dds = target.composition.dds;
+  c.machines = target.composition.machines;
+  pbd::ProcessSpec p;
+  p.name = "pbd_cli";
+  p.machine = target.machine.empty() ? (c.machines.empty() ? std::string() : c.machines.front().name) : target.machine;
+  if (c.machines.empty()) {
+    pbd::MachineSpec m;
+    m.name = "local";
+    m.address = "127.0.0.1";
+    c.machines.push_back(m);
+    p.machine = "local";
+  }
+  p.components = {component};
+  c.processes = {p};
+  return c;
+}
+
+/// SIGINT / SIGTERM / SIGHUP set a flag (the previous handlers are restored on destruction): a live command polls
+/// `interrupted()` and leaves through its normal path, so every exit restores what it changed (the terminal too).
+class InterruptFlag {
+public:
+  InterruptFlag() {
+    flag() = 0;
+    struct sigaction sa {};
+    sa.sa_handler = [](int sig) { flag() = sig; };
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+    sigaction(SIGHUP, &sa, &old_hup_);
+  }
+  ~InterruptFlag() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+    sigaction(SIGHUP, &old_hup_, nullptr);
+  }
+  InterruptFlag(const InterruptFlag&) = delete;
+  InterruptFlag& operator=(const InterruptFlag&) = delete;
+  /// The signal received (0: none).
+  int signal() const { return flag(); }
+  bool interrupted() const { return flag() != 0; }
+
+private:
+  static volatile std::sig_atomic_t& flag() {
+    static volatile std::sig_atomic_t f = 0;
+    return f;
+  }
+  struct sigaction old_int_ {}, old_term_ {}, old_hup_ {};
+};
+
+}  // namespace pbd::cli::fw

@@ -8,8 +8,13 @@
 #include "pbd/seds/metrics.hpp"
 #include "pbd/seds/model_io.hpp"
 
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
+
+#ifdef PBD_CLI_FRAMEWORK
+#include "../framework/train_watch.hpp"
+#endif
 
 namespace pbd::cli::learn {
 namespace {
@@ -22,12 +27,19 @@ const std::string usage_text = std::string(
     "  --k auto (default) chooses K over 1..--k-max (default 8) by cross-validation over the demos (--select cv) or BIC\n"
     "  (--select bic); --stability auto also chooses between constraint and lyapunov. Progress goes to stderr. The model file\n"
     "  (pbdds-ds-model YAML) records K, seed, objective, stability, solver, preprocessing and the training metrics.\n") +
-    training_usage();
+    training_usage()
+#ifdef PBD_CLI_FRAMEWORK
+    + "\n" + pbd::cli::fw::train_watch_usage
+#endif
+    ;
 
 const Command reg{"train", "train a SEDS model from demonstrations (CSV, .mat or folders)", usage_text.c_str(), &train};
 
 int train(const Args& args) {
   if (wants_help(args)) return print_help(reg);
+#ifdef PBD_CLI_FRAMEWORK
+  if (std::find(args.begin(), args.end(), "--watch") != args.end()) return pbd::cli::fw::train_watch(reg, args);
+#endif
   seds::TrainConfig cfg;
   auto names = training_option_names();
   names.insert({"-o", "--output", "--units", "--name"});
