@@ -400,11 +400,19 @@ void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML
         }
       }
     } else if (d.key == "transport") {
-      static const std::vector<std::string> tallowed{"shm_segment_bytes", "socket_buffer_bytes", "async_publishing"};
+      static const std::vector<std::string> tallowed{"shared_memory", "shm_segment_bytes", "socket_buffer_bytes",
+                                                     "async_publishing"};
       for (const auto& t : entries(d.value, d.key_node, key, &tallowed)) {
         const std::string tkey = key + "." + t.key;
         int64_t v = 0;
-        if (t.key == "shm_segment_bytes") {
+        if (t.key == "shared_memory") {
+          bool b = true;
+          if (!t.value.IsScalar() || !parse_bool(t.value, b)) {
+            error(at(t), tkey, "expected true or false");
+          } else {
+            c.dds.transport.shared_memory = b;
+          }
+        } else if (t.key == "shm_segment_bytes") {
           if (get_int(t, tkey, 65536, int64_t{1} << 31, v)) c.dds.transport.shm_segment_bytes = v;
         } else if (t.key == "socket_buffer_bytes") {
           if (get_int(t, tkey, 65536, int64_t{1} << 30, v)) c.dds.transport.socket_buffer_bytes = v;

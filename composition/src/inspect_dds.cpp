@@ -264,7 +264,10 @@ std::vector<StatusRow> collect_status(const Target& target, double wait_s) {
   } while (std::chrono::steady_clock::now() < end);
   const int64_t now_ns = SystemClock().now_ns();
   std::vector<StatusRow> rows;
-  for (const auto& [k, m] : latest) rows.push_back(row_of(m.first, m.first.composition(), m.second, now_ns));
+  for (const auto& [k, m] : latest) {
+    rows.push_back(row_of(m.first, m.first.composition(), m.second, now_ns));
+    rows.back().samples_lost = m.first.samples_lost();   // ComponentHeartbeat v2 (ComponentStatus has none)
+  }
   for (const auto& [k, m] : latest_legacy) rows.push_back(row_of(m.first, "?", m.second, now_ns));
   std::sort(rows.begin(), rows.end(), [](const StatusRow& a, const StatusRow& b) {
     return std::tie(a.composition, a.machine, a.process, a.component, a.pid) <
@@ -278,7 +281,7 @@ std::string status_table(const std::vector<StatusRow>& rows) {
   if (rows.empty()) return "no component heartbeats seen\n";
   auto w = [&](size_t n) { return std::setw(static_cast<int>(n)); };
   o << std::left << w(14) << "COMPOSITION" << w(12) << "MACHINE" << w(16) << "PROCESS" << w(8) << "PID" << w(18) << "COMPONENT" << w(13) << "STATE"
-    << w(9) << "AGE" << w(9) << "RESTARTS" << w(9) << "ERR/REC" << w(14) << "IN/OUT/DROP" << w(24) << "LOOP p99/max ms (OVR)"
+    << w(9) << "AGE" << w(9) << "RESTARTS" << w(9) << "ERR/REC" << w(20) << "IN/OUT/DROP/LOST" << w(24) << "LOOP p99/max ms (OVR)"
     << "REASON\n";
   for (const auto& r : rows) {
     char age[32], loop[48];
@@ -294,8 +297,9 @@ std::string status_table(const std::vector<StatusRow>& rows) {
     std::string reason = r.reason;
     if (r.stale_inputs > 0) reason = std::to_string(r.stale_inputs) + " stale input(s)" + (reason.empty() ? "" : "; " + reason);
     o << w(14) << r.composition << w(12) << r.machine << w(16) << r.process << w(8) << r.pid << w(18) << r.component << w(13) << state << w(9)
-      << age << w(9) << r.restarts << w(9) << (std::to_string(r.errors) + "/" + std::to_string(r.recoveries)) << w(14)
-      << (std::to_string(r.samples_in) + "/" + std::to_string(r.samples_out) + "/" + std::to_string(r.samples_dropped))
+      << age << w(9) << r.restarts << w(9) << (std::to_string(r.errors) + "/" + std::to_string(r.recoveries)) << w(20)
+      << (std::to_string(r.samples_in) + "/" + std::to_string(r.samples_out) + "/" + std::to_string(r.samples_dropped) +
+          "/" + std::to_string(r.samples_lost))
       << w(24) << loop << reason << "\n";
   }
   bool any_stale = false;

@@ -1252,6 +1252,24 @@ void ReaderPort::on_requested_deadline_missed(eprosima::fastdds::dds::DataReader
   deadline_missed_ = static_cast<uint64_t>(status.total_count);
 }
 
+void ReaderPort::on_sample_lost(eprosima::fastdds::dds::DataReader*,
+                                const eprosima::fastdds::dds::SampleLostStatus& status) {
+  if (status.total_count_change <= 0) {
+    return;
+  }
+  const auto n = static_cast<uint64_t>(status.total_count_change);
+  const uint64_t total = lost_.fetch_add(n, std::memory_order_relaxed) + n;
+  core_.samples_lost.fetch_add(n, std::memory_order_relaxed);
+  // Never silent: the first loss, then every time the count has doubled (a log line per loss would
+  // flood at 30 Hz); the exact count is in Input::lost(), system/heartbeat and `pbd status`.
+  if (lost_logged_ == 0 || total >= 2 * lost_logged_) {
+    lost_logged_ = total;
+    core_.log(Logger::Level::Warn, "input on `" + topic_ + "`: " + std::to_string(total) +
+                                       " sample(s) lost before reaching the reader (writer sequence gaps; "
+                                       "counted in samples_lost)");
+  }
+}
+
 void ReaderPort::schedule_drain() {
   if (closing_.load(std::memory_order_acquire)) {
     return;

@@ -238,6 +238,7 @@ public:
   std::atomic<uint64_t> samples_out{0};      // written
   std::atomic<uint64_t> samples_refused{0};  // taken, not delivered
   std::atomic<uint64_t> samples_dropped{0};  // lost to full queues or unreadable versions
+  std::atomic<uint64_t> samples_lost{0};     // never reached a reader (DDS SampleLost), all inputs
   std::atomic<uint64_t> writes_refused{0};   // write() != Ok
   std::atomic<uint64_t> errors{0};           // fail() calls
   std::atomic<uint64_t> recoveries{0};       // in-place recoveries
@@ -283,12 +284,15 @@ public:
   const std::string& topic() const override { return topic_; }
   uint64_t refused() const override { return refused_.load(std::memory_order_relaxed); }
   uint64_t dropped() const override { return dropped_.load(std::memory_order_relaxed); }
+  uint64_t lost() const override { return lost_.load(std::memory_order_relaxed); }
   bool fresh() const override { return fresh_.load(std::memory_order_acquire); }
   bool with_latest(void (*fn)(const void*, void*), void* ctx) const override;
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
   void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader* reader,
                                     const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override;
+  void on_sample_lost(eprosima::fastdds::dds::DataReader* reader,
+                      const eprosima::fastdds::dds::SampleLostStatus& status) override;
 
   /// A new DDS reader, created disabled (the host's subscriber does not auto-enable): enable() announces it.
   void set_reader(eprosima::fastdds::dds::DataReader* r) {
@@ -345,6 +349,8 @@ private:
   std::atomic<eprosima::fastdds::dds::DataReader*> reader_{nullptr};
   std::atomic<uint64_t> refused_{0};
   std::atomic<uint64_t> dropped_{0};
+  std::atomic<uint64_t> lost_{0};
+  uint64_t lost_logged_ = 0;             // lost_ when it was last logged (listener thread only)
   std::atomic<bool> enabled_{false};     // reader_ enabled (announced)
   std::atomic<bool> drain_pending_{false};
   std::atomic<bool> closing_{false};

@@ -292,7 +292,8 @@ struct ProcessHost::Impl {
         auto rp = std::make_unique<detail::ReaderPort>(core, input, topic_name, port, b,
                                                        types.at(port.type_name).get(), eff);
         input->bind(rp.get());
-        dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed();
+        dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed()
+                                << dds::StatusMask::sample_lost();
         dds::DataReader* r = subscriber->create_datareader(topic, q, rp.get(), mask);
         if (!r) {
           throw ConfigError(who + ": Fast DDS refused to create the reader of `" + topic_name + "` (QoS " +
@@ -354,7 +355,8 @@ struct ProcessHost::Impl {
       r->close();
       subscriber->delete_datareader(old);
       r->set_reader(nullptr);
-      dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed();
+      dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::requested_deadline_missed()
+                                << dds::StatusMask::sample_lost();
       dds::DataReader* fresh = subscriber->create_datareader(it->second.topic, it->second.qos, r.get(), mask);
       r->set_reader(fresh);
       r->reopen();
@@ -489,6 +491,7 @@ struct ProcessHost::Impl {
       s.restarts(options.restarts);
       s.clock(static_cast<pbd::msg::ClockKind>(static_cast<int>(clock->kind())));
       s.samples_dropped(c->samples_dropped.load());
+      s.samples_lost(c->samples_lost.load());
       s.posts_dropped(c->executor().posts_dropped());
       s.recoveries(c->recoveries.load());
       s.stale_inputs(c->stale_inputs());
@@ -869,6 +872,7 @@ std::vector<ComponentStatusView> ProcessHost::status() const {
     v.writes_refused = c->writes_refused.load();
     v.errors = c->errors.load();
     v.samples_dropped = c->samples_dropped.load();
+    v.samples_lost = c->samples_lost.load();
     v.posts_dropped = c->executor().posts_dropped();
     v.recoveries = c->recoveries.load();
     v.stale_inputs = c->stale_inputs();

@@ -114,7 +114,9 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
     }
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.clear();
-    qos.transport().user_transports.push_back(shm);
+    if (ts.shared_memory) {
+      qos.transport().user_transports.push_back(shm);
+    }
     qos.transport().user_transports.push_back(udp);
   }
   if (ts.async_publishing) {

@@ -133,6 +133,34 @@
       </qos>
     </data_reader>
 
+    <!-- large_frame_reliable: reliable, volatile, KEEP_ALL bounded to 8 frames per camera (every depth frame
+         must arrive: tests, recording). The writer blocks (at most 100 ms, then the write fails and the
+         component may retry) while 8 frames are unacknowledged; 100 ms heartbeats repair a lost fragment
+         quickly. Measured settings per deployment: composition/README.md, "Large samples". -->
+    <data_writer profile_name="pbd.large_frame_reliable.writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>32</max_samples><max_instances>4</max_instances><max_samples_per_instance>8</max_samples_per_instance><allocated_samples>8</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_reader profile_name="pbd.large_frame_reliable.reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>32</max_samples><max_instances>4</max_instances><max_samples_per_instance>8</max_samples_per_instance><allocated_samples>8</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+
     <!-- heartbeat: best-effort, keep-last 1, 0.2 s deadline (safety status: missing means stop) -->
     <data_writer profile_name="pbd.heartbeat.writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>

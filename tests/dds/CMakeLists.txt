@@ -5,7 +5,7 @@ if(NOT TARGET pbd::runtime)
 endif()
 pbd_add_gtest(dds_tests
   SOURCES test_raw.cpp test_qos_profiles.cpp test_heartbeat.cpp test_cyclone.cpp test_large.cpp
-  LIBS pbd::runtime pbd::components_builtin
+  LIBS pbd::runtime pbd::components_builtin pbd::examples_data
   LABELS dds)
 # test_qos_profiles.cpp checks the validator's internal QoS reader (composition/src/qos_profiles.hpp).
 target_include_directories(dds_tests PRIVATE ${PROJECT_SOURCE_DIR}/composition/src)

@@ -3,6 +3,7 @@
 // controller) reach the participant, and with them a reliable stream of frames arrives complete, every
 // frame's bytes equal (one process, two participants).
 #include <pbd/composition_loader.hpp>
+#include <pbd/examples/depth_frame_data.hpp>
 #include <pbd/raw.hpp>
 #include <pbd/runtime.hpp>
 #include <pbd/topic_traits.hpp>
@@ -129,6 +130,83 @@ TEST(LargeFrames, ReliableDepthFramesArriveCompleteWithEqualDigests) {
     }
   }
   EXPECT_EQ(got, sent);   // every frame, every byte
+}
+
+
+// The deterministic frame content and the consumer's accounting (DDS-free; depth_frame_data.hpp).
+TEST(FrameData, FillCheckAndDigestAgree) {
+  using namespace pbd::examples;
+  msg::DepthFrame f;
+  fill_depth_frame(f, "cam", 9, 5, 640, 480, 123);
+  ASSERT_EQ(f.depth().size(), 640u * 480u);
+  EXPECT_EQ(f.seq(), 5u);
+  EXPECT_EQ(f.camera_id(), "cam");
+  EXPECT_EQ(check_depth_frame(f, 9, 640, 480), "");
+  const uint64_t d = depth_frame_digest(f);
+  EXPECT_EQ(d, expected_depth_frame_digest(9, 5, 640, 480));
+  EXPECT_NE(d, expected_depth_frame_digest(9, 6, 640, 480));
+  EXPECT_NE(d, expected_depth_frame_digest(10, 5, 640, 480));
+  size_t distinct = 0;
+  for (size_t i = 1; i < f.depth().size(); ++i) {
+    ASSERT_LT(f.depth()[i], msg::DEPTH_NO_READING);
+    distinct += f.depth()[i] != f.depth()[i - 1];
+  }
+  EXPECT_GT(distinct, f.depth().size() / 2);   // not a flat image: a shifted or truncated copy shows
+  EXPECT_EQ(expected_depth_stream_digest(9, 2, 640, 480),
+            expected_depth_frame_digest(9, 0, 640, 480) + expected_depth_frame_digest(9, 1, 640, 480));
+  // One changed pixel: named by index, and the digest changes.
+  f.depth()[1234] = static_cast<uint16_t>((f.depth()[1234] + 1) % 2047);
+  EXPECT_NE(check_depth_frame(f, 9, 640, 480).find("depth[1234] is "), std::string::npos) << check_depth_frame(f, 9, 640, 480);
+  EXPECT_NE(depth_frame_digest(f), d);
+  EXPECT_EQ(check_depth_frame(f, 9, 320, 240), "size 640x480, expected 320x240");
+  f.depth().resize(10);
+  EXPECT_EQ(check_depth_frame(f, 9, 640, 480), "depth has 10 pixels, expected 307200");
+  // Refilling reuses the storage.
+  fill_depth_frame(f, "cam", 9, 5, 640, 480, 0);
+  EXPECT_EQ(check_depth_frame(f, 9, 640, 480), "");
+}
+
+TEST(FrameData, TallyCountsMissingGapsDuplicatesCorruptAndLatency) {
+  using namespace pbd::examples;
+  FrameTally t(10);
+  const int64_t ms = 1000000;
+  t.add(0, "", 100, 0 * ms, 1 * ms);
+  t.add(1, "", 101, 33 * ms, 2 * ms);
+  t.add(3, "", 103, 66 * ms, 3 * ms);
+  t.add(3, "", 103, 67 * ms, 4 * ms);          // duplicate
+  t.add(4, "depth[0] is 1, expected 2", 0, 99 * ms, 5 * ms);   // corrupt
+  t.add(7, "", 107, 132 * ms, 6 * ms);
+  t.add(12, "", 112, 165 * ms, 100 * ms);      // beyond the expected range
+  const FrameTallySummary s = t.summary();
+  EXPECT_EQ(s.received, 7u);
+  EXPECT_EQ(s.ok, 4u);
+  EXPECT_EQ(s.duplicates, 1u);
+  EXPECT_EQ(s.corrupt, 1u);
+  EXPECT_EQ(s.first_corrupt, "seq 4: depth[0] is 1, expected 2");
+  EXPECT_EQ(s.extra, 1u);
+  EXPECT_EQ(s.missing, 6u);                    // 2, 4, 5, 6, 8, 9
+  EXPECT_EQ(s.gaps, 4u);                       // 2, 4, 5, 6: between the first and the last good seq
+  EXPECT_FALSE(s.complete);
+  EXPECT_EQ(s.digest, 100u + 101u + 103u + 107u);
+  EXPECT_DOUBLE_EQ(s.latency_p50_ms, 4.0);
+  EXPECT_DOUBLE_EQ(s.latency_max_ms, 100.0);
+  EXPECT_NEAR(s.rate_hz, 6.0 / 0.165, 1e-9);
+  const std::string y = frame_report_yaml(s, "sink", 3, 1, 9, 640, 480);
+  for (const char* line : {"missing: 6\n", "gaps: 4\n", "lost: 3\n", "dropped: 1\n", "complete: false\n", "ok: 4\n"}) {
+    EXPECT_NE(y.find(line), std::string::npos) << line << "\n" << y;
+  }
+  // A complete stream, in any order.
+  FrameTally c(3);
+  for (uint64_t q : {2u, 0u, 1u}) c.add(q, "", q, 0, 0);
+  EXPECT_TRUE(c.summary().complete);
+  EXPECT_EQ(c.summary().missing, 0u);
+  EXPECT_EQ(c.summary().gaps, 0u);
+  // Without an expected count: missing counts the seqs below the highest one received.
+  FrameTally u;
+  u.add(1, "", 1, 0, 0);
+  u.add(4, "", 4, 0, 0);
+  EXPECT_EQ(u.summary().missing, 3u);          // 0, 2, 3
+  EXPECT_EQ(u.summary().gaps, 2u);             // 2, 3
 }
 
 }  // namespace

@@ -10,6 +10,7 @@ add_executable(integration_tests
   support/harness.cpp
   support/composition_run.cpp
   test_same_data.cpp
+  test_frames.cpp
   test_faults.cpp
   test_isolation.cpp)
 target_include_directories(integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)

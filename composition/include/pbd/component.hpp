@@ -150,6 +150,7 @@ class ReaderBackend : public PortBackend {
 public:
   virtual uint64_t refused() const = 0;              ///< samples taken but not delivered (not active, no callback)
   virtual uint64_t dropped() const = 0;              ///< samples lost to a full queue or an unreadable schema_version
+  virtual uint64_t lost() const = 0;                 ///< samples that never reached the reader (DDS SampleLost)
   virtual bool fresh() const = 0;                    ///< a sample arrived within max_age (true when no max_age)
   /// Calls fn(sample, ctx) with the newest sample taken so far, under the port's lock; false if none.
   virtual bool with_latest(void (*fn)(const void* sample, void* ctx), void* ctx) const = 0;
@@ -209,6 +210,10 @@ public:
   uint64_t refused() const { return backend_ ? backend_->refused() : 0; }
   /// Samples lost: queue overflow (best-effort) or a schema_version this build cannot read.
   uint64_t dropped() const { return backend_ ? backend_->dropped() : 0; }
+  /// Samples that never reached this reader: the writer's sequence numbers jumped (a best-effort sample
+  /// lost on the wire, e.g. one fragment of a large sample, or overwritten in a keep-last writer before
+  /// it was sent). Fast DDS's SampleLost status; samples lost after the last one received are not seen.
+  uint64_t lost() const { return backend_ ? backend_->lost() : 0; }
   /// Number of matched writers right now.
   int matched() const { return backend_ ? backend_->matched() : 0; }
   const std::string& topic() const { return backend_ ? backend_->topic() : detail::empty_string(); }   ///< the topic after remapping

@@ -27,14 +27,16 @@ enum class DiscoveryMode {
 };
 
 /// Participant transport settings (`dds.transport`), for large samples (depth frames): 0 keeps Fast DDS's
-/// default. Any of them set replaces the built-in transports by shared memory + UDPv4 with these sizes.
+/// default. Any of them set replaces the built-in transports by shared memory + UDPv4 with these sizes
+/// (UDPv4 alone with `shared_memory: false`). Which are needed when: composition/README.md, "Large samples".
 struct TransportSpec {
+  bool shared_memory = true;            ///< false: UDPv4 only, also between processes of one host
   int64_t shm_segment_bytes = 0;        ///< shared-memory segment per participant (Fast DDS default 512 KiB) [bytes]
   int64_t socket_buffer_bytes = 0;      ///< UDP send and receive socket buffers (capped by net.core.[rw]mem_max) [bytes]
   bool async_publishing = false;        ///< every writer publishes asynchronously through the flow controller
   int64_t flow_bytes_per_period = 0;    ///< async: at most this many bytes per period (0: unlimited) [bytes]
   int64_t flow_period_ms = 100;         ///< async: the flow controller's period [ms]
-  bool custom() const { return shm_segment_bytes > 0 || socket_buffer_bytes > 0; }
+  bool custom() const { return !shared_memory || shm_segment_bytes > 0 || socket_buffer_bytes > 0; }
 };
 
 struct DdsSpec {

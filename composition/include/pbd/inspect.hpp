@@ -83,6 +83,7 @@ struct StatusRow {
   uint64_t errors = 0;                ///< errors of the component since its process started
   uint64_t recoveries = 0;            ///< in-place recoveries
   uint64_t samples_dropped = 0;       ///< samples lost to full queues or unreadable versions
+  uint64_t samples_lost = 0;          ///< samples that never reached an input (writer sequence gaps)
   uint32_t stale_inputs = 0;          ///< inputs with a max age that are stale now
   bool motion_armed = false;          ///< motion outputs armed (explicit start given)
   uint64_t loop_iterations = 0;       ///< iterations of its fixed-rate loop (0: none)

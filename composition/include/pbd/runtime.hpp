@@ -143,6 +143,7 @@ struct ComponentStatusView {
   uint64_t writes_refused = 0;                  ///< writes refused (not active / error / not armed)
   uint64_t errors = 0;                          ///< errors (exceptions, fail())
   uint64_t samples_dropped = 0;                 ///< samples lost to full input queues or unreadable versions
+  uint64_t samples_lost = 0;                    ///< samples that never reached an input (DDS SampleLost: writer sequence gaps)
   uint64_t posts_dropped = 0;                   ///< ctx().post() calls refused (queue full, error)
   uint64_t recoveries = 0;                      ///< in-place recoveries (cleanup + configure + activate)
   uint32_t stale_inputs = 0;                    ///< inputs with max_age that are stale right now
