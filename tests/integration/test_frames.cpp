@@ -244,7 +244,10 @@ TEST_F(NetnsFrames, ReliableTwoMachinesEveryFrameArrivesWithEqualDigest) {
   ASSERT_TRUE(net.ok()) << net.error();
   FrameRun run;
   run.placement = Placement::TwoMachines;
-  run.transport = "@NETNS_TRANSPORT@";
+  // Measured (docs/benchmarks.md, pbd_bench_frames): with Fast DDS's default socket buffers (208 KiB here,
+  // less than one frame) the reliable stream arrives only through repairs (p99 ~110 ms) and a best-effort
+  // one loses ~20 % of the frames; 4 MiB buffers (net.core.rmem_max here) deliver every frame first time.
+  run.transport = "{ socket_buffer_bytes: 4194304 }";
   const std::string file = composition(run, net.addr_a(), net.addr_b());
   Child alpha = launch(file, "alpha", *dir_ / "alpha.log", net.ns_a());
   Child beta = launch(file, "beta", *dir_ / "beta.log", net.ns_b());
