@@ -40,7 +40,7 @@ struct Case {
 struct Result {
   bool ran = false;
   std::string why;               // not ran / failed: why
-  int64_t sent = 0, received = 0, missing = 0, lost = 0, dropped = 0, corrupt = 0;
+  int64_t sent = 0, received = 0, missing = 0, gaps = 0, first_seq = 0, lost = 0, dropped = 0, corrupt = 0;
   double rate_hz = 0, p50 = 0, p99 = 0, max = 0;
   double cpu_s = 0, wall_s = 0;
 };
@@ -123,6 +123,8 @@ Result run_case(const Case& c, const Options& o, int domain, const TempDir& dir,
   r.sent = static_cast<int64_t>(num(s, "sent"));
   r.received = static_cast<int64_t>(num(k, "ok"));
   r.missing = static_cast<int64_t>(num(k, "missing"));
+  r.gaps = static_cast<int64_t>(num(k, "gaps"));
+  r.first_seq = static_cast<int64_t>(num(k, "first_seq"));
   r.lost = static_cast<int64_t>(num(k, "lost"));
   r.dropped = static_cast<int64_t>(num(k, "dropped"));
   r.corrupt = static_cast<int64_t>(num(k, "corrupt"));
@@ -215,9 +217,11 @@ int main(int argc, char** argv) {
   const char* names[] = {"one process", "two processes", "two network namespaces"};
   std::cout << "pbd_bench_frames: " << o.frames << " frames per run at " << o.rate_hz << " Hz, 640x480 uint16 DepthFrame "
             << "(614 KB of CDR) unless the row says 1 KB; latency = sink callback - source timestamp [ms]; CPU = all "
-               "processes of the run (launchers + containers, user + system), % of one core over the run's wall time\n\n"
-            << "| case | dds.transport | QoS | frames/s | sent | received | loss % | lost (runtime) | dropped | p50 ms | p99 ms | max ms | CPU s | CPU % |\n"
-            << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+               "processes of the run (launchers + containers, user + system), % of one core over the run's wall time; first seq: "
+               "the lowest seq received (the frames before it were sent before the reader side knew the writer); gaps: frames "
+               "missing between the first and the last received (lost on the way)\n\n"
+            << "| case | dds.transport | QoS | frames/s | sent | received | loss % | first seq | gaps | lost (runtime) | dropped | p50 ms | p99 ms | max ms | CPU s | CPU % |\n"
+            << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   int failures = 0, index = 0;
   for (const Case& c : cases) {
     const int i = index++;
@@ -236,7 +240,7 @@ int main(int argc, char** argv) {
     }
     const double loss = r.sent > 0 ? 100.0 * static_cast<double>(r.sent - r.received) / static_cast<double>(r.sent) : 0;
     std::cout << "| " << name << " | " << c.transport_label << " | " << qos << " | " << fmt(r.rate_hz) << " | " << r.sent << " | "
-              << r.received << " | " << fmt(loss) << " | " << r.lost << " | " << r.dropped << " | " << fmt(r.p50, 2) << " | "
+              << r.received << " | " << fmt(loss) << " | " << r.first_seq << " | " << r.gaps << " | " << r.lost << " | " << r.dropped << " | " << fmt(r.p50, 2) << " | "
               << fmt(r.p99, 2) << " | " << fmt(r.max, 2) << " | " << fmt(r.cpu_s, 2) << " | "
               << fmt(100.0 * r.cpu_s / r.wall_s) << " |" << (r.corrupt ? " CORRUPT " + std::to_string(r.corrupt) : "")
               << (r.why.empty() ? "" : " (" + r.why + ")") << "\n"
