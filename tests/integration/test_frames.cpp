@@ -254,4 +254,34 @@ TEST_F(NetnsFrames, ReliableTwoMachinesEveryFrameArrivesWithEqualDigest) {
   expect_every_frame(run, {&beta, &alpha});
 }
 
+// The setting the measurements call for between machines: with 4 MiB socket buffers the best-effort
+// default loses nothing on the way (no gap between the first and the last frame received, nothing
+// counted lost); with Fast DDS's default buffers (208 KiB, a third of a frame) 20-50 % of the frames
+// were lost in the same setup (docs/benchmarks.md). Frames sent before the reader side had discovered
+// the writer (startup) are not losses on the way: they show as a first seq above 0.
+TEST_F(NetnsFrames, BestEffortTwoMachinesWithSocketBuffersLosesNothingOnTheWay) {
+  NetnsPair net(domain_.id() - DomainLease::kFirst + 60);
+  ASSERT_TRUE(net.ok()) << net.error();
+  FrameRun fr;
+  fr.placement = Placement::TwoMachines;
+  fr.reliable = false;
+  fr.count = 90;
+  fr.transport = "{ socket_buffer_bytes: 4194304 }";
+  const std::string file = composition(fr, net.addr_a(), net.addr_b());
+  Child alpha = launch(file, "alpha", *dir_ / "alpha.log", net.ns_a());
+  Child beta = launch(file, "beta", *dir_ / "beta.log", net.ns_b());
+  std::string logs;
+  run_to_end(fr, {&beta, &alpha}, &logs);
+  stop_all({&beta, &alpha});
+  const Report r = load(sink_report());
+  ASSERT_TRUE(r.loaded) << r.error << "\n" << logs;
+  EXPECT_EQ(r.num("corrupt"), 0) << r.str("first_corrupt");
+  EXPECT_EQ(r.num("gaps"), 0) << r.text;
+  EXPECT_EQ(r.num("lost"), 0) << r.text;
+  EXPECT_EQ(r.num("dropped"), 0) << r.text;
+  EXPECT_EQ(r.num("last_seq"), fr.count - 1) << r.text;
+  EXPECT_EQ(r.num("missing"), r.num("first_seq")) << r.text;   // only frames before the first received
+  EXPECT_LE(r.num("first_seq"), 5) << r.text;
+}
+
 }  // namespace
