@@ -1262,8 +1262,8 @@ void ReaderPort::on_sample_lost(eprosima::fastdds::dds::DataReader*,
   core_.samples_lost.fetch_add(n, std::memory_order_relaxed);
   // Never silent: the first loss, then every time the count has doubled (a log line per loss would
   // flood at 30 Hz); the exact count is in Input::lost(), system/heartbeat and `pbd status`.
-  if (lost_logged_ == 0 || total >= 2 * lost_logged_) {
-    lost_logged_ = total;
+  uint64_t logged = lost_logged_.load(std::memory_order_relaxed);
+  if ((logged == 0 || total >= 2 * logged) && lost_logged_.compare_exchange_strong(logged, total)) {
     core_.log(Logger::Level::Warn, "input on `" + topic_ + "`: " + std::to_string(total) +
                                        " sample(s) lost before reaching the reader (writer sequence gaps; "
                                        "counted in samples_lost)");

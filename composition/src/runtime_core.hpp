@@ -350,7 +350,7 @@ private:
   std::atomic<uint64_t> refused_{0};
   std::atomic<uint64_t> dropped_{0};
   std::atomic<uint64_t> lost_{0};
-  uint64_t lost_logged_ = 0;             // lost_ when it was last logged (listener thread only)
+  std::atomic<uint64_t> lost_logged_{0}; // lost_ when it was last logged (Fast DDS may call from several threads)
   std::atomic<bool> enabled_{false};     // reader_ enabled (announced)
   std::atomic<bool> drain_pending_{false};
   std::atomic<bool> closing_{false};

@@ -62,6 +62,23 @@ TEST(LargeFrames, TransportSettingsReachTheParticipant) {
   ASSERT_EQ(q.flow_controllers().size(), 1u);
   EXPECT_STREQ(q.flow_controllers()[0]->name, flow_controller_name());
   EXPECT_EQ(q.flow_controllers()[0]->max_bytes_per_period, 67108864);
+  // UDP only (no shared memory), also between the processes of one host.
+  const Composition u = load_composition_text("dds: { domain: 72, transport: { shared_memory: false } }\nprocesses:\n"
+                                              "  - { name: p, components: [{ type: example_source }] }\n",
+                                              "udp.yaml");
+  EXPECT_FALSE(u.dds.transport.shared_memory);
+  const auto uq = make_participant_qos(u, "localhost");
+  EXPECT_FALSE(uq.transport().use_builtin_transports);
+  ASSERT_EQ(uq.transport().user_transports.size(), 1u);
+  EXPECT_TRUE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(uq.transport().user_transports[0]));
+  try {
+    load_composition_text("dds: { transport: { shared_memory: maybe } }\nprocesses:\n"
+                          "  - { name: p, components: [{ type: example_source }] }\n",
+                          "bad_shm.yaml");
+    FAIL() << "accepted";
+  } catch (const CompositionError& e) {
+    EXPECT_NE(std::string(e.what()).find("key `dds.transport.shared_memory`: expected true or false"), std::string::npos) << e.what();
+  }
   // Bad values name the key.
   try {
     load_composition_text("dds: { transport: { shm_segment_bytes: 12, socket_buffer: 1 } }\nprocesses:\n"
@@ -207,6 +224,9 @@ TEST(FrameData, TallyCountsMissingGapsDuplicatesCorruptAndLatency) {
   u.add(4, "", 4, 0, 0);
   EXPECT_EQ(u.summary().missing, 3u);          // 0, 2, 3
   EXPECT_EQ(u.summary().gaps, 2u);             // 2, 3
+  u.add(uint64_t{1} << 62, "", 9, 0, 0);      // an absurd seq (a foreign writer) is counted, never allocated for
+  EXPECT_EQ(u.summary().extra, 1u);
+  EXPECT_EQ(u.summary().missing, 3u);
 }
 
 }  // namespace

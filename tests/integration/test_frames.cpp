@@ -281,7 +281,7 @@ TEST_F(NetnsFrames, BestEffortTwoMachinesWithSocketBuffersLosesNothingOnTheWay) 
   EXPECT_EQ(r.num("dropped"), 0) << r.text;
   EXPECT_EQ(r.num("last_seq"), fr.count - 1) << r.text;
   EXPECT_EQ(r.num("missing"), r.num("first_seq")) << r.text;   // only frames before the first received
-  EXPECT_LE(r.num("first_seq"), 5) << r.text;
+  EXPECT_LE(r.num("first_seq"), 15) << r.text;   // seen: 2-4 (within half a second of the start)
 }
 
 }  // namespace

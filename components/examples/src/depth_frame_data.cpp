@@ -114,7 +114,7 @@ uint64_t expected_depth_stream_digest(uint64_t seed, uint64_t count, uint32_t wi
 FrameTally::FrameTally(uint64_t expected) : expected_(expected) {
   s_.expected = expected;
   seen_.assign(static_cast<size_t>(expected), 0);
-  latencies_ns_.reserve(static_cast<size_t>(expected));
+  latencies_ns_.reserve(std::min(static_cast<size_t>(expected), kMaxLatencies));
 }
 
 void FrameTally::add(uint64_t seq, const std::string& content_error, uint64_t digest, int64_t received_ns,
@@ -127,13 +127,13 @@ void FrameTally::add(uint64_t seq, const std::string& content_error, uint64_t di
   s_.first_seq = std::min(s_.first_seq, seq);
   s_.last_seq = std::max(s_.last_seq, seq);
   last_rx_ns_ = received_ns;
-  latencies_ns_.push_back(latency_ns);
+  if (latencies_ns_.size() < kMaxLatencies) latencies_ns_.push_back(latency_ns);
   if (!content_error.empty()) {
     ++s_.corrupt;
     if (s_.first_corrupt.empty()) s_.first_corrupt = "seq " + std::to_string(seq) + ": " + content_error;
     return;
   }
-  if (expected_ > 0 && seq >= expected_) {
+  if ((expected_ > 0 && seq >= expected_) || seq >= kMaxSeq) {   // never sized by an absurd seq
     ++s_.extra;
     return;
   }

@@ -40,7 +40,7 @@ struct FrameTallySummary {
   uint64_t ok = 0;              ///< distinct frames with the expected content
   uint64_t corrupt = 0;         ///< frames whose content differs from what their seq defines
   uint64_t duplicates = 0;      ///< a seq seen before
-  uint64_t extra = 0;           ///< good frames with seq >= expected
+  uint64_t extra = 0;           ///< good frames with seq >= expected (or >= FrameTally::kMaxSeq)
   uint64_t missing = 0;         ///< expected seqs never received (expected − ok; without `expected`: gaps up to the highest seq)
   uint64_t gaps = 0;            ///< seqs missing between the first and the last received (what a reader can see as lost)
   bool complete = false;        ///< every expected seq received, none corrupt
@@ -54,9 +54,12 @@ struct FrameTallySummary {
 };
 
 /// Accounting of one frame stream by sequence number: duplicates, corruption, missing frames, latency.
-/// Not thread-safe (one consumer). `reserve` avoids allocation for up to that many frames.
+/// Not thread-safe (one consumer). Storage: one byte per seq up to the highest seen, and the latencies of
+/// the first kMaxLatencies frames (the percentiles are over those: 9.7 h at 30 Hz); `expected` reserves both.
 class FrameTally {
 public:
+  static constexpr size_t kMaxLatencies = size_t{1} << 20;
+  static constexpr uint64_t kMaxSeq = uint64_t{1} << 24;   ///< seqs from here on count as `extra` (16 MB of marks at most)
   explicit FrameTally(uint64_t expected = 0);
   /// One delivered frame: its seq, whether its content was right (check_depth_frame), its digest,
   /// the time it was received and its latency [ns].
