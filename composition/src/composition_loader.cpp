@@ -851,7 +851,7 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
                           std::map<std::string, SourceRef>& process_names, std::map<std::string, SourceRef>& port_refs) {
   static const std::vector<std::string> allowed{"name",     "machine",  "restart", "on_component_error", "recovery",
                                                 "clock",    "realtime", "components", "command", "env",
-                                                "cwd",      "depends_on", "ready"};
+                                                "cwd",      "depends_on", "ready", "ends_launch"};
   const std::string key = "processes[" + std::to_string(index) + "]";
   ProcessSpec p;
   p.where = ref(n, key);
@@ -862,6 +862,8 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
   const Entry* comps = nullptr;
   const Entry* machine = nullptr;
   const Entry* command = nullptr;
+  const Entry* ends_launch = nullptr;
+  const Entry* restart = nullptr;
   std::vector<const Entry*> pbd_only;   // keys that only a pbd (components) process may have
   const auto fields = entries(n, n, key, &allowed);
   for (const auto& f : fields) {
@@ -913,7 +915,14 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
       read_depends_on(f, k, p);
     } else if (f.key == "ready") {
       read_ready(f, k, p.ready);
+    } else if (f.key == "ends_launch") {
+      ends_launch = &f;
+      if (!f.value.IsScalar() || !parse_bool(f.value, p.ends_launch)) {
+        error(at(f), k, "expected true or false (true: this process ending ends the launch), got " +
+                            (f.value.IsScalar() ? "`" + f.value.Scalar() + "`" : kind_of(f.value)));
+      }
     }
+    if (f.key == "restart") restart = &f;
     if (f.key == "on_component_error" || f.key == "recovery" || f.key == "clock") pbd_only.push_back(&f);
   }
   if (command) {
@@ -935,6 +944,12 @@ void Loader::read_process(const YAML::Node& n, size_t index, Composition& c,
   }
   if (p.name.empty()) {
     error(n, key + ".name", "missing: every process needs a `name`");
+  }
+  if (p.ends_launch && p.restart.when == RestartPolicy::When::Always) {
+    // It would never end for good before its restarts are used up: the setting would be a slow failure.
+    error(restart ? at(*restart) : at(*ends_launch), key + (restart ? ".restart" : ".ends_launch"),
+          "`ends_launch: true` needs a process that ends: `restart: always` restarts it after every exit "
+          "(use `never`, or `on-failure` to restart it only after a failure)");
   }
   std::vector<std::string> machine_names;
   for (const auto& m : c.machines) machine_names.push_back(m.name);

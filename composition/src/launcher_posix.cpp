@@ -2,7 +2,23 @@
 // SIGCHLD/SIGINT/SIGTERM through a self-pipe, driving the Supervisor state machine.
 #include <pbd/composition_loader.hpp>
 #include <pbd/launcher.hpp>
+#include <pbd/msg/SystemPubSubTypes.h>
 #include <pbd/raw.hpp>
+#include <pbd/runtime.hpp>
+#include <pbd/topic_traits.hpp>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -264,6 +280,119 @@ private:
   std::ostream& out_;
 };
 
+namespace dds = eprosima::fastdds::dds;
+
+/// The link between the launchers of one composition's machines (topic `system/launch`, pbd::msg::LaunchEnd,
+/// reliable volatile): the launcher of an `ends_launch` process's machine publishes that the process ended
+/// the launch; the launchers of the other machines take it and stop theirs. Volatile on purpose: a launch
+/// started later never sees the end of an earlier one. Made only when the composition needs it (launched
+/// with --machine, an `ends_launch` process somewhere, processes on more than one machine).
+class LaunchLink : public dds::DataReaderListener {
+public:
+  /// `publish`: an `ends_launch` process runs here (a writer); `listen`: one runs on another machine (a reader).
+  LaunchLink(const Composition& c, const std::string& machine, bool publish, bool listen, int wake_fd)
+      : composition_(c.name), machine_(machine), wake_fd_(wake_fd) {
+    participant_ = create_participant(c, machine, "pbd-launch");
+    dds::TypeSupport type(new pbd::msg::LaunchEndPubSubType());
+    type.register_type(participant_);
+    topic_ = participant_->create_topic("system/launch", type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+    subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+    dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
+    wq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    wq.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+    wq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+    wq.history().depth = 4;
+    dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
+    rq.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    rq.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+    rq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+    rq.history().depth = 4;
+    if (topic_ && publisher_ && subscriber_) {
+      if (publish) writer_ = publisher_->create_datawriter(topic_, wq);
+      if (listen) reader_ = subscriber_->create_datareader(topic_, rq, this, dds::StatusMask::data_available());
+    }
+    if ((publish && !writer_) || (listen && !reader_)) {
+      close();
+      throw ConfigError("Fast DDS refused the launcher's `system/launch` endpoints on domain " +
+                        std::to_string(c.dds.domain) + " (Fast DDS logs the details)");
+    }
+  }
+  ~LaunchLink() override { close(); }
+
+  /// Tells the other machines' launchers that `end` ended the launch (returns at once).
+  void publish(const LaunchEnd& end) {
+    pbd::msg::LaunchEnd m;
+    m.schema_version(pbd::TopicTraits<pbd::msg::LaunchEnd>::schema_version);
+    m.composition(composition_);
+    m.machine(machine_);
+    m.process(end.process);
+    m.exit_code(end.code);
+    m.how(end.how);
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    m.host(host);
+    m.stamp_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                   std::chrono::system_clock::now().time_since_epoch()).count());
+    if (!writer_) return;
+    writer_->write(&m);
+    published_ = true;
+  }
+  /// Before the launcher exits: waits (bounded) until the matched launchers have acknowledged the end.
+  void flush(std::chrono::milliseconds timeout) {
+    if (published_ && writer_) writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout.count() * 1e-3));
+  }
+  /// The end of this composition's launch published by another machine's launcher, if one arrived.
+  std::optional<LaunchEnd> take() {
+    pbd::msg::LaunchEnd m;
+    dds::SampleInfo info;
+    while (reader_ && reader_->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || m.composition() != composition_ || m.machine() == machine_) continue;
+      LaunchEnd e;
+      e.process = m.process();
+      e.machine = m.machine();
+      e.code = m.exit_code();
+      e.how = m.how();
+      return e;
+    }
+    return std::nullopt;
+  }
+  /// Launchers of other machines listening now (this launcher's own reader, if it has one, not counted).
+  int matched_launchers() const {
+    dds::PublicationMatchedStatus st;
+    if (!writer_ || writer_->get_publication_matched_status(st) != ReturnCode_t::RETCODE_OK) return 0;
+    return std::max(0, st.current_count - (reader_ ? 1 : 0));
+  }
+
+private:
+  using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+  void on_data_available(dds::DataReader*) override {
+    const char b = 'L';   // wakes the launcher's poll loop (the self-pipe of the signals)
+    if (wake_fd_ >= 0) {
+      ssize_t n = write(wake_fd_, &b, 1);
+      (void)n;
+    }
+  }
+  void close() {
+    if (!participant_) return;
+    if (reader_) reader_->set_listener(nullptr);
+    participant_->delete_contained_entities();
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    participant_ = nullptr;
+    writer_ = nullptr;
+    reader_ = nullptr;
+  }
+  std::string composition_, machine_;
+  int wake_fd_ = -1;
+  dds::DomainParticipant* participant_ = nullptr;
+  dds::Topic* topic_ = nullptr;
+  dds::Publisher* publisher_ = nullptr;
+  dds::Subscriber* subscriber_ = nullptr;
+  dds::DataWriter* writer_ = nullptr;
+  dds::DataReader* reader_ = nullptr;
+  bool published_ = false;
+};
+
 }  // namespace
 
 int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) {
@@ -324,6 +453,7 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
       if (it != index_of.end()) sp.depends_on.push_back(it->second);
     }
     sp.ready_timeout_s = p->ready.timeout_s;
+    sp.ends_launch = p->ends_launch;
     std::vector<std::string> env{"PBD_MACHINE=" + p->machine, "PBD_PROCESS=" + p->name};
     if (p->is_command()) {
       for (const auto& [k, v] : p->env) env.push_back(k + "=" + v);
@@ -360,10 +490,41 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
   sigaction(SIGCHLD, &sa, &old_chld);
   g_stop_signal = 0;
 
+  // `ends_launch` across machines: this launcher tells the others when its `ends_launch` process ended, and
+  // listens for the end of one on another machine. Needed only with --machine and several machines.
+  std::unique_ptr<LaunchLink> link;
+  if (!o.machine.empty()) {
+    bool other_machines = false, ends_here = false, ends_elsewhere = false;
+    for (const auto& p : c.processes) {
+      const bool here = p.machine == o.machine;
+      other_machines = other_machines || !here;
+      if (p.ends_launch) (here ? ends_here : ends_elsewhere) = true;
+    }
+    if (other_machines && (ends_here || ends_elsewhere)) {
+      try {
+        link = std::make_unique<LaunchLink>(c, o.machine, ends_here, ends_elsewhere, g_signal_pipe[1]);
+      } catch (...) {
+        sigaction(SIGINT, &old_int, nullptr);
+        sigaction(SIGTERM, &old_term, nullptr);
+        sigaction(SIGCHLD, &old_chld, nullptr);
+        close(g_signal_pipe[0]);
+        close(g_signal_pipe[1]);
+        g_signal_pipe[0] = g_signal_pipe[1] = -1;
+        throw;
+      }
+    }
+  }
+
   SteadyClock clock;
   ForkSpawner spawner(children, out);
   Supervisor sup(procs, spawner, clock, o.stop_timeout_s);
   sup.on_event = [&](const std::string& s) { out << "pbd launch: " << s << "\n" << std::flush; };
+  sup.on_launch_end = [&](const LaunchEnd& end) {
+    if (!link) return;
+    link->publish(end);
+    out << "pbd launch: told " << link->matched_launchers() << " launcher(s) of other machines on `system/launch`\n"
+        << std::flush;
+  };
   bool table_printed = false;
   sup.on_started = [&](size_t i, int pid) {
     if (table_printed) out << "pbd launch: started `" << procs[i].name << "` (pid " << pid << ")\n" << std::flush;
@@ -476,10 +637,15 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
       }
       sup.on_exit(pid, st);
     }
+    if (link && !sup.shutting_down()) {
+      if (auto end = link->take()) sup.end_launch(*end);
+    }
     if (g_stop_signal != 0 && !sup.shutting_down()) {
       sup.shutdown(std::string("received ") + (g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM"));
     }
   }
+  if (link) link->flush(std::chrono::milliseconds(3000));   // the other launchers have heard of the end
+  link.reset();
   // Remaining output of the children.
   for (auto& s : spawner.streams) {
     spawner.drain(*s);   // non-blocking: a grandchild left holding the pipe cannot stall the exit
@@ -497,7 +663,13 @@ int run_launch(const Composition& c, const LaunchOptions& o, std::ostream& out) 
       out << "pbd launch: FAILED `" << s.name << "`: " << s.failure << "\n";
     }
   }
-  out << "pbd launch: " << (sup.failed() ? "finished with failures" : "finished") << "\n" << std::flush;
+  std::string ended;
+  if (const auto& e = sup.ended_by()) {
+    ended = " (ended by `" + e->process + "`" + (e->machine.empty() ? std::string() : " on machine `" + e->machine + "`") +
+            ": " + e->how + ")";
+  }
+  out << "pbd launch: " << (sup.failed() ? "finished with failures" : "finished") << ended << ", exit code "
+      << sup.exit_code() << "\n" << std::flush;
   return sup.exit_code();
 }
 

@@ -153,6 +153,17 @@ void Supervisor::ended(size_t i, const ExitStatus& st, const std::string& what) 
             secs(p.window_s) + ")");
     }
   }
+  // `ends_launch`: its ending for good ends the launch, with its exit code.
+  if (!shutting_down_ && procs_[i].ends_launch && (s.state == ProcState::Failed || s.state == ProcState::Exited)) {
+    LaunchEnd end;
+    end.process = s.name;
+    end.code = st.signaled ? 128 + st.code : st.code;
+    end.how = st.str();
+    ended_by_ = end;
+    if (on_launch_end) on_launch_end(end);
+    shutdown("`" + s.name + "` ended (" + end.how + ") and ends the launch (ends_launch: true)");
+    return;
+  }
   // A process that will not run again leaves its waiting dependents without a start: stop everything.
   if (!shutting_down_ && (s.state == ProcState::Failed || s.state == ProcState::Exited)) {
     for (size_t k = 0; k < procs_.size(); ++k) {
@@ -219,6 +230,18 @@ void Supervisor::shutdown(const std::string& why) {
     }
   }
   advance_shutdown();
+}
+
+void Supervisor::end_launch(const LaunchEnd& end) {
+  if (shutting_down_) return;
+  ended_by_ = end;
+  shutdown("`" + end.process + "`" + (end.machine.empty() ? std::string() : " on machine `" + end.machine + "`") +
+           " ended (" + end.how + ") and ends the launch (ends_launch: true)");
+}
+
+int Supervisor::exit_code() const {
+  if (ended_by_ && ended_by_->code != 0) return ended_by_->code;
+  return failed() ? 1 : 0;
 }
 
 void Supervisor::advance_shutdown() {

@@ -11,6 +11,7 @@
 #include <sys/eventfd.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -983,6 +984,17 @@ bool ComponentCore::transition(LifecycleState from, LifecycleState to) {
 std::string ComponentCore::reason() const {
   std::lock_guard<std::mutex> lock(reason_mutex_);
   return reason_;
+}
+
+void ComponentCore::exit_process(int exit_code, const std::string& why) {
+  const int code = std::clamp(exit_code, 0, 125);
+  if (!exit_handler_) {
+    log(Level::Warn, "asks its process to exit (code " + std::to_string(code) + ": " + why +
+                         "), but this host has no exit handler: going on");
+    return;
+  }
+  log(Level::Info, "asks its process to exit with code " + std::to_string(code) + ": " + why);
+  exit_handler_(code, name() + ": " + why);
 }
 
 void ComponentCore::fail(const std::string& reason) {

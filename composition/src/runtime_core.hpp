@@ -179,6 +179,9 @@ public:
   void arm_motion(bool armed) override;
   bool motion_armed() const override { return armed_.load(std::memory_order_acquire); }
   void fail(const std::string& reason) override;
+  void exit_process(int exit_code, const std::string& why) override;
+  /// Set by the host: where exit_process requests go (the host's HostOptions::on_exit_request, once).
+  void set_exit_handler(std::function<void(int, const std::string&)> h) { exit_handler_ = std::move(h); }
   std::unique_ptr<ClockPublisher> make_clock_publisher(const std::string& topic, const std::string& source) override;
   /// Set by the host once its participant exists (make_clock_publisher needs it).
   void set_participant(eprosima::fastdds::dds::DomainParticipant* p) { participant_ = p; }
@@ -257,6 +260,7 @@ private:
   std::atomic<int64_t> state_since_ns_{0};
   std::atomic<bool> armed_{false};
   std::atomic<bool> inputs_closed_{false};   // set while deactivate / shutdown waits to enter
+  std::function<void(int, const std::string&)> exit_handler_;   // the host's, set before the executor starts
   mutable std::mutex reason_mutex_;
   std::string reason_;
   std::unique_ptr<Component> component_;

@@ -224,6 +224,7 @@ struct ProcessHost::Impl {
   bool rec_dirty = false;
   bool rec_stop = false;
   bool fatal_sent = false;
+  std::atomic<bool> exit_sent{false};   // a component asked the process to exit (once)
   std::map<detail::ComponentCore*, RecoveryState> recovery;
   std::thread rec_thread;
 
@@ -361,6 +362,19 @@ struct ProcessHost::Impl {
       if (!fresh) {
         core.fail("recovery: Fast DDS refused to recreate the reader of `" + r->topic() + "`");
       }
+    }
+  }
+
+  /// A component asked the process to end (ctx().exit_process): the first request goes to the options' handler.
+  void exit_request(int code, const std::string& why) {
+    if (exit_sent.exchange(true)) {
+      return;
+    }
+    if (options.on_exit_request) {
+      options.on_exit_request(code, why);
+    } else {
+      log(Logger::Level::Warn, "exit requested (code " + std::to_string(code) + ", " + why +
+                                   ") but the host has no exit handler: going on");
     }
   }
 
@@ -682,6 +696,7 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
         }
       }
       core->set_participant(d.participant);
+      core->set_exit_handler([impl = impl_.get()](int code, const std::string& why) { impl->exit_request(code, why); });
       detail::ComponentCore& bound = *core;
       d.cores.push_back(std::move(core));   // owned by the host before its readers exist: a failure below is
       d.bind_ports(bound);                  // cleaned up by shutdown() (listeners removed before deletion)

@@ -52,5 +52,5 @@ processes:
     components:
       - type: lab_runner
         name: runner
-        params: { robot_id: ur10, arm: ur10e, start_offsets: [0.05, -0.04, 0.0], report_dir: bench_lab_output, end_launch: false,
+        params: { robot_id: ur10, arm: ur10e, start_offsets: [0.05, -0.04, 0.0], report_dir: bench_lab_output, exit_when_done: false,
                   hold_last: true }

@@ -54,8 +54,9 @@ processes:
   - name: lab
     machine: local
     restart: never
+    ends_launch: true
     clock: topic
     components:
       - type: lab_runner
         name: runner
-        params: { robot_id: ur10, report_dir: replay_lab_output, end_launch: true }
+        params: { robot_id: ur10, report_dir: replay_lab_output, exit_when_done: true }

@@ -9,7 +9,9 @@
 #               robot/state: one command per state)
 #   teach       scripted_teacher (a scripted person: freedrive, sim/hand, recorder/control) + demo_recorder
 #   learn       preprocessor + trainer (the solve on the trainer's own thread)
-#   lab         lab_runner: MOVE_JOINTS to each new start, EXECUTOR_START, waits for CONVERGED; the report
+#   lab         lab_runner: MOVE_JOINTS to each new start, EXECUTOR_START, waits for CONVERGED; the report. It then
+#               ends its process (exit code 0: every execution converged), and `ends_launch: true` makes that
+#               the end of the whole launch.
 #
 # Output: sim_lab_output/ in the working directory (datasets/, models/, report.md, report.csv, sim_lab.png).
 name: sim_lab
@@ -67,8 +69,9 @@ processes:
   - name: lab
     machine: local
     restart: never
+    ends_launch: true
     clock: topic
     components:
       - type: lab_runner
         name: runner
-        params: { robot_id: ur10, report_dir: sim_lab_output, end_launch: true }
+        params: { robot_id: ur10, report_dir: sim_lab_output, exit_when_done: true }

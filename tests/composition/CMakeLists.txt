@@ -1,5 +1,5 @@
 # Composition loader/validator, supervisor state machine, launcher end to end. DDS domains 150..179
-# (151: launch_e2e.yaml, 152: inspect_e2e.yaml, 153: launch_deps_e2e.sh).
+# (151: launch_e2e.yaml, 152: inspect_e2e.yaml, 153: launch_deps_e2e.sh, 154: launch_ends_e2e.sh).
 if(NOT TARGET pbd::runtime)
   return()
 endif()
@@ -23,6 +23,10 @@ if(TARGET pbd AND TARGET pbd_components_examples)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/launch_deps_e2e.sh $<TARGET_FILE:pbd>
            WORKING_DIRECTORY "${_wd}")
   set_tests_properties(composition_launch_deps_e2e PROPERTIES LABELS "composition;e2e" TIMEOUT 60)
+  add_test(NAME composition_launch_ends_e2e
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/launch_ends_e2e.sh $<TARGET_FILE:pbd>
+           WORKING_DIRECTORY "${_wd}")
+  set_tests_properties(composition_launch_ends_e2e PROPERTIES LABELS "composition;e2e" TIMEOUT 60)
   add_test(NAME composition_inspect_e2e
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inspect_e2e.sh $<TARGET_FILE:pbd> ${CMAKE_CURRENT_SOURCE_DIR}/inspect_e2e.yaml
            WORKING_DIRECTORY "${_wd}")

@@ -332,3 +332,119 @@ TEST(Supervisor, ADependencyThatEndsBeforeReadyStopsTheLaunch) {
   EXPECT_TRUE(sup.finished());
   EXPECT_NE(sup.status()[0].failure.find("`bridge` depends on it"), std::string::npos) << sup.status()[0].failure;
 }
+
+// `ends_launch: true`: the process ending for good stops the others in reverse start order, and the launch's
+// exit code is that process's code.
+static SupervisedProcess proc(const std::string& name, RestartPolicy::When when) {
+  SupervisedProcess p;
+  p.name = name;
+  p.restart = policy(when);
+  return p;
+}
+static SupervisedProcess ends_launch(const std::string& name, RestartPolicy::When when) {
+  SupervisedProcess p = proc(name, when);
+  p.ends_launch = true;
+  return p;
+}
+
+TEST(Supervisor, AnEndsLaunchProcessEndingStopsTheOthersInReverseOrderWithItsExitCode) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  Supervisor sup({proc("controller", RestartPolicy::When::Never),
+                  proc("control", RestartPolicy::When::OnFailure),
+                  ends_launch("lab", RestartPolicy::When::Never),
+                  proc("learn", RestartPolicy::When::Never)},
+                 sp, clock, 5.0);
+  std::vector<LaunchEnd> told;
+  sup.on_launch_end = [&](const LaunchEnd& e) { told.push_back(e); };
+  sup.start();
+  ASSERT_EQ(sp.of("spawn").size(), 4u);
+  sup.on_exit(sp.of("spawn")[2].pid, ExitStatus{false, 7});
+  ASSERT_EQ(told.size(), 1u) << "the other machines are told once, when it ends";
+  EXPECT_EQ(told[0].process, "lab");
+  EXPECT_EQ(told[0].code, 7);
+  EXPECT_EQ(told[0].how, "exit code 7");
+  EXPECT_TRUE(sup.shutting_down());
+  ASSERT_TRUE(sup.ended_by().has_value());
+  EXPECT_EQ(sup.ended_by()->process, "lab");
+  // reverse start order, one at a time: learn, control, controller
+  const size_t order[] = {3, 1, 0};
+  for (size_t k = 0; k < 3; ++k) {
+    ASSERT_EQ(sp.of("term").size(), k + 1);
+    EXPECT_EQ(sp.of("term")[k].index, order[k]);
+    sup.on_exit(sp.of("term")[k].pid, kSigterm);
+  }
+  EXPECT_TRUE(sup.finished());
+  EXPECT_EQ(sup.exit_code(), 7);
+  EXPECT_EQ(sp.of("spawn").size(), 4u) << "nothing restarted";
+}
+
+TEST(Supervisor, AnEndsLaunchProcessExitingCleanlyGivesZeroUnlessAnotherFailed) {
+  for (bool other_fails : {false, true}) {
+    FakeClock clock;
+    FakeSpawner sp(clock);
+    Supervisor sup({proc("sim", RestartPolicy::When::Never), ends_launch("runner", RestartPolicy::When::Never)},
+                   sp, clock);
+    sup.start();
+    sup.on_exit(sp.of("spawn")[1].pid, kOk);
+    ASSERT_EQ(sp.of("term").size(), 1u);
+    EXPECT_EQ(sp.of("term")[0].index, 0u);
+    sup.on_exit(sp.of("term")[0].pid, other_fails ? ExitStatus{true, 11} : kSigterm);
+    EXPECT_TRUE(sup.finished());
+    EXPECT_EQ(sup.exit_code(), other_fails ? 1 : 0) << "a failure while stopping is not hidden by a clean end";
+  }
+}
+
+TEST(Supervisor, AnEndsLaunchProcessKilledBySignalGives128PlusTheSignal) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  Supervisor sup({ends_launch("runner", RestartPolicy::When::Never), proc("other", RestartPolicy::When::Never)},
+                 sp, clock);
+  sup.start();
+  sup.on_exit(sp.of("spawn")[0].pid, ExitStatus{true, 9});
+  sup.on_exit(sp.of("term")[0].pid, kSigterm);
+  EXPECT_TRUE(sup.finished());
+  EXPECT_EQ(sup.exit_code(), 137);
+}
+
+TEST(Supervisor, AnEndsLaunchProcessRestartedOnFailureEndsTheLaunchOnlyWhenItEndsForGood) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  Supervisor sup({ends_launch("runner", RestartPolicy::When::OnFailure), proc("other", RestartPolicy::When::Never)},
+                 sp, clock);
+  sup.start();
+  sup.on_exit(sp.of("spawn")[0].pid, kCrash);   // restarted: the launch goes on
+  EXPECT_FALSE(sup.shutting_down());
+  EXPECT_EQ(sup.status()[0].state, ProcState::Backoff);
+  clock.t += 10;
+  sup.poll();
+  ASSERT_EQ(sp.of("spawn").size(), 3u);
+  sup.on_exit(sp.of("spawn")[2].pid, kOk);      // now it ends: the launch ends
+  EXPECT_TRUE(sup.shutting_down());
+  sup.on_exit(sp.of("term")[0].pid, kSigterm);
+  EXPECT_TRUE(sup.finished());
+  EXPECT_EQ(sup.exit_code(), 0);
+}
+
+TEST(Supervisor, TheEndOfAnEndsLaunchProcessOnAnotherMachineEndsThisLaunchWithItsCode) {
+  FakeClock clock;
+  FakeSpawner sp(clock);
+  Supervisor sup({proc("controller", RestartPolicy::When::Never),
+                  proc("control", RestartPolicy::When::Never)},
+                 sp, clock);
+  bool told = false;
+  sup.on_launch_end = [&](const LaunchEnd&) { told = true; };
+  sup.start();
+  sup.end_launch(LaunchEnd{"lab", "lab_pc", 4, "exit code 4"});
+  EXPECT_FALSE(told) << "a remote end is not published again";
+  ASSERT_EQ(sp.of("term").size(), 1u);
+  EXPECT_EQ(sp.of("term")[0].index, 1u);
+  sup.on_exit(sp.of("term")[0].pid, kSigterm);
+  sup.on_exit(sp.of("term")[1].pid, kSigterm);
+  EXPECT_TRUE(sup.finished());
+  EXPECT_EQ(sup.exit_code(), 4);
+  EXPECT_EQ(sup.ended_by()->machine, "lab_pc");
+  // A second end (or one during a shutdown for another reason) changes nothing.
+  sup.end_launch(LaunchEnd{"lab", "lab_pc", 9, "exit code 9"});
+  EXPECT_EQ(sup.exit_code(), 4);
+}

@@ -66,7 +66,7 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
   find(c, "trainer")->params["model_dir"] = (out / "models").string();
   find(c, "runner")->params["report_dir"] = out.string();
-  find(c, "runner")->params["end_launch"] = false;
+  find(c, "runner")->params["exit_when_done"] = false;
   ASSERT_GE(c.processes.size(), 3u);
   std::vector<std::unique_ptr<pbd::ProcessHost>> hosts;
   for (const auto& p : c.processes) {   // in the composition's order: the simulator (the clock) first
@@ -112,7 +112,7 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   find(r, "player")->params["path"] = (out / "datasets" / "arc").string();
   find(r, "trainer")->params["model_dir"] = (out / "replay" / "models").string();
   find(r, "runner")->params["report_dir"] = (out / "replay").string();
-  find(r, "runner")->params["end_launch"] = false;
+  find(r, "runner")->params["exit_when_done"] = false;
   hosts.clear();
   for (const auto& p : r.processes) {
     hosts.push_back(std::make_unique<pbd::ProcessHost>(r, p.name, options()));

@@ -6,9 +6,9 @@
 // failure / timeout). Then it writes the report: per start the time to converge, the final error and the deviation
 // from the demonstrations (mean and max distance of the executed path to the nearest demonstrated sample), as a
 // Markdown table in <report_dir>/report.md and the log, and a PNG plot (demonstrations, streamlines, executed
-// paths; pbd::seds plot.hpp) in <report_dir>/sim_lab.png. `end_launch`: when done, it asks the `pbd launch` that
-// started its process to shut the lab down (SIGTERM to the parent, only if the parent is `pbd launch`), so the
-// launch exits by itself (0 if every process ended well).
+// paths; pbd::seds plot.hpp) in <report_dir>/sim_lab.png. `exit_when_done`: then its process ends (ctx().exit_process)
+// with exit code 0 when every execution converged, 1 otherwise; in sim_lab.yaml that process has `ends_launch: true`,
+// so `pbd launch` stops the rest of the lab (on every machine) and exits with that code.
 //
 // All waiting is on the process clock (the simulator's, in lockstep): the result does not depend on the load.
 #include <pbd/component.hpp>
@@ -22,13 +22,11 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <unistd.h>
 
 namespace pbd::simlab {
 
@@ -65,7 +63,7 @@ struct LabRunnerParams {
   double run_timeout_s = 40.0;
   double settle_s = 0.3;
   std::string report_dir;
-  bool end_launch = false;
+  bool exit_when_done = false;
   bool hold_last = false;
 };
 
@@ -84,7 +82,8 @@ public:
         .param("settle_s", &Params::settle_s, "s", 0.0, 10.0, "after CONVERGED, the final error is measured this much later")
         .param("report_dir", &Params::report_dir, "report.md, report.csv and sim_lab.png go here (empty: log only)")
         .param("hold_last", &Params::hold_last, "leave the executor holding the target after the last start (benchmarks)")
-        .param("end_launch", &Params::end_launch, "when done, ask the `pbd launch` that started this process to shut down")
+        .param("exit_when_done", &Params::exit_when_done,
+               "when the report is written, end this process: exit code 0 if every execution converged, else 1")
         .read("state", &LabRunner::state_in_, "robot/state", pbd::QosSpec::state_stream(), "the arm's state")
         .read("model", &LabRunner::model_in_, "models/ds", pbd::QosSpec::latched(), "the learned model")
         .read("demos", &LabRunner::demos_in_, "demos/raw", pbd::QosSpec::latched(), "the demonstrations")
@@ -381,20 +380,11 @@ private:
       finished_ = true;
     }
     log().info("\n" + head + table + files);
-    if (params().end_launch) end_launch();
-  }
-
-  void end_launch() {
-    const pid_t parent = ::getppid();
-    std::ifstream f("/proc/" + std::to_string(parent) + "/cmdline");
-    std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    for (char& c : cmd)
-      if (c == '\0') c = ' ';
-    if (cmd.find(" launch") != std::string::npos) {
-      log().info("lab done: asking `pbd launch` (pid " + std::to_string(parent) + ") to shut down");
-      ::kill(parent, SIGTERM);
-    } else {
-      log().info("lab done (end_launch: the parent is not `pbd launch`, nothing to stop)");
+    if (params().exit_when_done) {
+      const bool all = converged == static_cast<int>(rs.size());
+      ctx().exit_process(all ? 0 : 1, all ? "lab done, every execution converged"
+                                          : "lab done, " + std::to_string(rs.size() - static_cast<size_t>(converged)) +
+                                                " execution(s) did not converge");
     }
   }
 

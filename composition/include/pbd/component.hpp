@@ -326,6 +326,12 @@ public:
   virtual bool motion_armed() const = 0;
   /// Puts the component in the error state with this reason (as an escaping exception would).
   virtual void fail(const std::string& reason) = 0;
+  /// The component's work is done and its process should end (a lab runner that wrote its report, a
+  /// one-shot tool): the process shuts down in order, as on SIGTERM, and exits with `exit_code` (0..125;
+  /// component errors during the run still make a 0 exit non-zero). Returns at once; the first request
+  /// counts. Under `pbd launch`, a process with `ends_launch: true` ending this way ends the whole launch.
+  /// A host without an exit handler (a test's in-process host) logs the request and goes on.
+  virtual void exit_process(int exit_code, const std::string& why) = 0;
   /// A publisher of simulated (or replayed) time on `topic`, on this process's participant: the clock of
   /// the processes of the composition that run `clock: topic` (a simulator or a player owns it; see
   /// pbd::ClockPublisher in <pbd/runtime.hpp>). Its ticks carry `source` (empty: "<process>/<component>").

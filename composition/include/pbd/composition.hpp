@@ -133,6 +133,10 @@ struct ProcessSpec {
   std::string cwd;                      ///< working directory of a command process (resolved; empty: inherited)
   std::vector<std::string> depends_on;  ///< processes (same machine) that must be ready before this one starts
   ReadySpec ready;                      ///< when this process is ready for its dependents
+  /// `ends_launch: true`: when this process ends for good (exits and is not restarted), the launcher stops
+  /// every other process in reverse start order and `pbd launch` exits with this process's exit code. The
+  /// launchers of the other machines end too (topic `system/launch`, see launcher.hpp).
+  bool ends_launch = false;
   SourceRef where;                      ///< where the process was declared
   bool is_command() const { return !command.empty(); }
 };

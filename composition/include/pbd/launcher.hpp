@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,15 @@ struct SupervisedProcess {
   std::vector<size_t> depends_on;   ///< indices of processes that must be ready before this one starts
   bool wait_ready = false;     ///< ready only when on_ready() says so (else as soon as it is started)
   double ready_timeout_s = 30; ///< wait_ready: not ready this long after a start → the launch fails [s]
+  bool ends_launch = false;    ///< `ends_launch: true`: its ending for good stops the launch (launch_code())
+};
+
+/// Why and how a launch was ended by an `ends_launch` process (here, or on another machine).
+struct LaunchEnd {
+  std::string process;         ///< the process that ended
+  std::string machine;         ///< its machine (empty: here)
+  int code = 0;                ///< its exit code; 128 + signal number when killed by a signal
+  std::string how;             ///< "exit code 0", "signal 9 (Killed)"
 };
 
 enum class ProcState {
@@ -96,6 +106,14 @@ public:
   /// Stops everything: cancels pending restarts, then SIGTERMs running processes one by one in reverse
   /// start order (the next one when the previous has exited or been SIGKILLed).
   void shutdown(const std::string& why);
+  /// An `ends_launch` process of another machine ended (its launcher said so on `system/launch`): stops
+  /// everything here as shutdown() does; exit_code() is then that process's code. Ignored while shutting down.
+  void end_launch(const LaunchEnd& end);
+  /// Set when an `ends_launch` process (here or remote) ended the launch: which one, with which code.
+  const std::optional<LaunchEnd>& ended_by() const { return ended_by_; }
+  /// Called once, at the moment an `ends_launch` process of THIS launcher ends for good (before the others
+  /// are stopped): the launcher tells the other machines.
+  std::function<void(const LaunchEnd&)> on_launch_end;
   /// Acts on due deadlines (restarts, SIGKILLs, next shutdown step). Returns the seconds until the next
   /// deadline, or a negative value when nothing is scheduled.
   double poll();
@@ -103,7 +121,9 @@ public:
   bool finished() const;          ///< every process has ended and none will be restarted
   bool shutting_down() const { return shutting_down_; }   ///< shutdown() was called (or everything ended)
   bool failed() const;            ///< some process is Failed
-  int exit_code() const { return failed() ? 1 : 0; }      ///< 0, or 1 when a process failed
+  /// The launch's exit code: the code of the `ends_launch` process that ended it when non-zero; otherwise
+  /// 1 when a process failed (also while stopping), else 0.
+  int exit_code() const;
   const std::vector<ProcessStatus>& status() const { return status_; }   ///< one per process, in order
   /// Restart delay after `n` restarts in the window: backoff_initial_s * 2^n, at most backoff_max_s.
   static double backoff_s(const RestartPolicy& p, size_t n);
@@ -133,6 +153,7 @@ private:
   bool shutting_down_ = false;
   bool started_ = false;
   bool ready_failed_ = false;        // some process was not ready in time
+  std::optional<LaunchEnd> ended_by_;   // the `ends_launch` process that ended the launch
 };
 
 /// Options of `pbd launch`.

@@ -122,6 +122,9 @@ struct HostOptions {
   /// Called (from a runtime thread) when the process should exit non-zero: a component failed under
   /// `on_component_error: exit`, or its recoveries were exhausted. The container exits; tests observe.
   std::function<void(const std::string& why)> on_fatal;
+  /// Called (from a component's thread, once) when a component asks its process to end (ctx().exit_process):
+  /// the container shuts the host down and exits with `exit_code`. Null: the request is logged, nothing else.
+  std::function<void(int exit_code, const std::string& why)> on_exit_request;
 };
 
 /// What start() did: ok, or the failures (component and reason), each on one line.

@@ -5,6 +5,7 @@
 #include <pbd/launcher.hpp>
 #include <pbd/runtime.hpp>
 
+#include <atomic>
 #include <csignal>
 #include <pthread.h>
 #include <unistd.h>
@@ -89,6 +90,7 @@ int run_container(const pbd::cli::Args& args) {
   sigaddset(&stop, SIGINT);
   sigaddset(&stop, SIGTERM);
   sigaddset(&stop, SIGUSR1);
+  sigaddset(&stop, SIGUSR2);   // a component asked the process to end (ctx().exit_process)
   pthread_sigmask(SIG_BLOCK, &stop, nullptr);
 
   auto c = pbd::cli::fw::load(embedded ? std::string() : file);
@@ -104,6 +106,11 @@ int run_container(const pbd::cli::Args& args) {
   pbd::HostOptions opt;
   opt.machine = machine;
   opt.on_fatal = [](const std::string&) { ::kill(::getpid(), SIGUSR1); };
+  static std::atomic<int> exit_code{0};
+  opt.on_exit_request = [](int code, const std::string&) {
+    exit_code.store(code);
+    ::kill(::getpid(), SIGUSR2);
+  };
   if (const char* r = std::getenv("PBD_RESTARTS")) opt.restarts = static_cast<uint32_t>(std::strtoul(r, nullptr, 10));
   try {
     pbd::ProcessHost host(*c, process, opt);
@@ -134,6 +141,7 @@ int run_container(const pbd::cli::Args& args) {
                 << " component error(s) during the run (see above)\n";
       return 3;
     }
+    if (sig == SIGUSR2) return exit_code.load();   // a component's exit_process(code)
   } catch (const pbd::ConfigError& e) {
     std::cerr << "pbd container: " << e.what() << "\n";
     return 1;
