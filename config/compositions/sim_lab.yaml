@@ -11,40 +11,52 @@
 #   learn       preprocessor + trainer (the solve on the trainer's own thread)
 #   lab         lab_runner: MOVE_JOINTS to each new start, EXECUTOR_START, waits for CONVERGED; the report. It then
 #               ends its process (exit code 0: every execution converged), and `ends_launch: true` makes that
-#               the end of the whole launch.
+#               the end of the whole launch, on every machine.
 #
-# Output: sim_lab_output/ in the working directory (datasets/, models/, report.md, report.csv, sim_lab.png).
+# Two machines: `robot_pc` (the controller and the control process: the bridge talks to the controller over
+# TCP on 127.0.0.1, as a bridge next to its arm) and `lab_pc` (teach, learn, lab). On one host, plain
+# `pbd launch` runs both. Across two hosts (addresses, DDS domain and discovery from the environment):
+#   robot PC:  PBD_ROBOT_PC=10.0.0.2 PBD_LAB_PC=10.0.0.3 pbd launch config/compositions/sim_lab.yaml --machine robot_pc
+#   lab PC:    PBD_ROBOT_PC=10.0.0.2 PBD_LAB_PC=10.0.0.3 pbd launch config/compositions/sim_lab.yaml --machine lab_pc
+# (PBD_LAB_DISCOVERY=unicast where multicast does not cross the network; PBD_LAB_DOMAIN=N for another domain;
+# PBD_LAB_PORT_BASE=N shifts the simulated controller's TCP ports, e.g. for two labs on one host.)
+# The report is written on the lab PC; when the lab ends, the lab PC's launcher tells the robot PC's launcher
+# (topic system/launch) and both exit with the lab's exit code.
+#
+# Output: sim_lab_output/ in the working directory of the lab PC's launcher (datasets/, models/, report.md,
+# report.csv, sim_lab.png).
 name: sim_lab
 dds:
-  domain: 0
-  discovery: multicast
+  domain: ${PBD_LAB_DOMAIN:-0}
+  discovery: ${PBD_LAB_DISCOVERY:-multicast}
   lease_announcement_s: 0.5
 machines:
-  local: { address: 127.0.0.1 }
+  robot_pc: { address: ${PBD_ROBOT_PC:-127.0.0.1} }
+  lab_pc: { address: ${PBD_LAB_PC:-127.0.0.1} }
 processes:
   - name: controller
-    machine: local
+    machine: robot_pc
     restart: never
     components:
       - type: ursim
         name: ursim
-        params: { robot_id: ur10, model: ur10, address: 127.0.0.1, port_base: 0, speed: 4.0, wait_for_commands: true,
+        params: { robot_id: ur10, model: ur10, address: 127.0.0.1, port_base: ${PBD_LAB_PORT_BASE:-0}, speed: 4.0, wait_for_commands: true,
                   command_timeout_s: 0.2, clock: lockstep, clock_timeout_s: 2.0, ground_truth_every: 0 }
   - name: control
-    machine: local
+    machine: robot_pc
     restart: never
     clock: topic
     components:
       - type: ur10_bridge
         name: bridge
-        params: { robot_id: ur10, model: ur10, host: 127.0.0.1, frequency: 125, connect_timeout_s: 10,
+        params: { robot_id: ur10, model: ur10, host: 127.0.0.1, port_base: ${PBD_LAB_PORT_BASE:-0}, frequency: 125, connect_timeout_s: 10,
                   max_linear_speed: 0.3, linear_acceleration: 1.0 }
       - type: ds_policy_executor
         name: executor
         params: { robot_id: ur10, max_linear_speed: 0.25, max_linear_acceleration: 0.5, converged_tolerance: 0.0005,
                   max_state_age_s: 0.1, horizon_s: 0.1 }
   - name: teach
-    machine: local
+    machine: lab_pc
     restart: never
     clock: topic
     components:
@@ -56,7 +68,7 @@ processes:
         params: { robot_id: ur10, dataset: arc, dataset_dir: sim_lab_output/datasets, segmentation: manual,
                   expected_rate_hz: 125 }
   - name: learn
-    machine: local
+    machine: lab_pc
     restart: never
     clock: topic
     components:
@@ -67,7 +79,7 @@ processes:
         name: trainer
         params: { objective: mse, stability: parametrised, k: 3, threads: 1, model_dir: sim_lab_output/models }
   - name: lab
-    machine: local
+    machine: lab_pc
     restart: never
     ends_launch: true
     clock: topic

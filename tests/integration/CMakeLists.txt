@@ -11,7 +11,8 @@ add_executable(integration_tests
   support/composition_run.cpp
   test_same_data.cpp
   test_faults.cpp
-  test_isolation.cpp)
+  test_isolation.cpp
+  test_sim_lab.cpp)
 target_include_directories(integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 # pbd::examples_data: the expected digest of the example stream (same formula as example_source).
 target_link_libraries(integration_tests PRIVATE pbd::examples_data GTest::gtest GTest::gtest_main yaml-cpp Threads::Threads

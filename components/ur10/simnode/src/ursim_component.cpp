@@ -137,7 +137,10 @@ void UrSim::on_cleanup() { stop(); }
 void UrSim::on_shutdown() {
   const uint64_t n = steps_.load();
   stop();
-  log().info("simulated " + std::to_string(n) + " control steps");
+  log().info("simulated " + std::to_string(n) + " control steps" +
+             (params().clock == "none" ? std::string()
+                                       : " (clock: " + std::to_string(clock_ticks_.load()) + " ticks, " +
+                                             std::to_string(clock_timeouts_.load()) + " lockstep waits timed out)"));
 }
 
 int64_t UrSim::stamp_of(double t) const { return epoch_ns_ + static_cast<int64_t>(std::llround(t * 1e9)); }
@@ -151,6 +154,7 @@ void UrSim::run() {
   double next = pbd::ur10::net::monotonic_now();
   uint64_t seen = server_->command_sequence();
   bool streaming = false;
+  int most_followers = 0;
   while (!stop_.load(std::memory_order_relaxed)) {
     {
       std::lock_guard<std::mutex> l(mu_);
@@ -175,6 +179,11 @@ void UrSim::run() {
       clock_->publish(t, lockstep_clock, clock_timeout);
       clock_ticks_.store(clock_->ticks(), std::memory_order_relaxed);
       clock_timeouts_.store(clock_->timeouts(), std::memory_order_relaxed);
+      const int followers = clock_->followers();
+      if (followers > most_followers) {   // logged when it grows: which processes run on this clock
+        most_followers = followers;
+        log().info("clock: " + std::to_string(followers) + " follower process(es)" + (lockstep_clock ? " in lockstep" : ""));
+      }
     }
     if (p.wait_for_commands) {
       if (server_->command_sequence() != seen) streaming = true;   // a client commanded during the last step
