@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr auto kLabTimeout = 240000ms;   // hang guard only: the lab runs on the simulator's clock (~20 s here)
+constexpr auto kLabTimeout = 110000ms;   // hang guard only (under the CTest timeout, 150 s): the lab takes ~20 s
 
 std::string sim_lab_file() { return source_dir() + "/../../config/compositions/sim_lab.yaml"; }
 

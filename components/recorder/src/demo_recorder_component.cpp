@@ -31,6 +31,16 @@ struct DemoRecorderParams {
   double return_distance = 0.05;
 };
 
+/// robot/state as the recorder reads it: best effort like every state stream, but a queue of 256 samples (0.5 s at
+/// 500 Hz) instead of the newest one only. Every sample of a take counts (a gap refuses the take), and a recorder
+/// whose executor is descheduled for a few periods (a loaded machine; across machines in lockstep the states may
+/// arrive after the clock's tick) would otherwise lose all but the last of them.
+inline pbd::QosSpec recorder_state_qos() {
+  pbd::QosSpec q = pbd::QosSpec::state_stream();
+  q.depth = 256;
+  return q;
+}
+
 class DemoRecorderComponent : public pbd::ComponentWith<DemoRecorderParams> {
 public:
   static void declare(pbd::Declare<DemoRecorderComponent>& d) {
@@ -56,7 +66,7 @@ public:
         .param("still_time_s", &Params::still_time_s, "s", 0.001, 10.0, "motion segmentation: for this long")
         .param("return_distance", &Params::return_distance, "m", 0.0, 10.0,
                "motion segmentation: a take ending farther from the dataset's mean end is a return move (0: off)")
-        .read("state", &DemoRecorderComponent::state_in_, "robot/state", pbd::QosSpec::state_stream(), "robot state samples")
+        .read("state", &DemoRecorderComponent::state_in_, "robot/state", recorder_state_qos(), "robot state samples")
         .read("control", &DemoRecorderComponent::control_in_, "recorder/control", pbd::QosSpec::event(),
               "start / stop / discard / save")
         .write("demos", &DemoRecorderComponent::demos_out_, "demos/raw", pbd::QosSpec::latched(),

@@ -232,14 +232,24 @@ private:
         if (t > p.run_timeout_s) finish_run("not converged within " + fmt("%.0f", p.run_timeout_s) + " s");
         return;
       }
-      case Phase::Final:
-        if (t >= params().settle_s) {
+      case Phase::Final: {
+        // The final error is measured on a state taken settle_s after CONVERGED, not merely the latest state
+        // received by then: across machines robot/state may arrive later than the clock's ticks (both stamps are
+        // on the same clock), and the error of a state from the approach would be reported as the final one.
+        const double state_t = static_cast<double>(state_.stamp_ns()) * 1e-9;
+        const bool settled_state = state_t >= t0_ + params().settle_s;
+        if (t >= params().settle_s && !settled_state && t >= params().settle_s + 5.0) {
+          log().warn("no robot/state stamped after the settle time within 5 s: the final error is from the state of " +
+                     fmt("%.3f", state_t - t0_) + " s after CONVERGED");
+        }
+        if (t >= params().settle_s && (settled_state || t >= params().settle_s + 5.0)) {
           const auto& tg = status_.target();
           const V3 target{tg.size() >= 3 ? tg[0] : 0, tg.size() >= 3 ? tg[1] : 0, tg.size() >= 3 ? tg[2] : 0};
           current_.final_error_m = dist(tcp(), target);
           finish_run("converged");
         }
         return;
+      }
       case Phase::Done:
         return;
     }
