@@ -3,11 +3,14 @@
 # demo_player from a recorded dataset (run `tools/run` first: sim_lab_output/datasets/arc), and one execution by
 # the lab runner; the executor then holds the target (Converged: a zero command per state) until the end.
 #   pbd launch config/compositions/bench_lab.yaml --duration 70
-# Figures (docs/benchmarks.md): the executor logs the state -> command latency p50/p99/max at shutdown, the bridge
-# its states/commands, the runner the time from the last demonstration to the published model.
+# (PBD_LAB_DOMAIN=N and PBD_LAB_PORT_BASE=N move it off domain 0 and the controller's standard ports, as in sim_lab.yaml.)
+# Figures (docs/benchmarks.md): the executor logs the state -> command latency p50/p99/max at shutdown (inside its
+# process: the bridge's receipt of the state to the executor's command), the simulator the same through bridge +
+# executor at its sockets (state package flushed -> speedl / register command read; baseline: its step jitter), the
+# bridge its states/commands, the runner the time from the last demonstration to the published model.
 name: bench_lab
 dds:
-  domain: 0
+  domain: ${PBD_LAB_DOMAIN:-0}
   discovery: multicast
   lease_announcement_s: 0.5
 machines:
@@ -19,15 +22,15 @@ processes:
     components:
       - type: ursim
         name: ursim
-        params: { robot_id: ur10, model: ur10e, address: 127.0.0.1, port_base: 0, speed: 1.0, wait_for_commands: false,
-                  clock: none, ground_truth_every: 0 }
+        params: { robot_id: ur10, model: ur10e, address: 127.0.0.1, port_base: ${PBD_LAB_PORT_BASE:-0}, speed: 1.0, wait_for_commands: false,
+                  clock: none, ground_truth_every: 0, measure_reply_latency: true }
   - name: control
     machine: local
     restart: never
     components:
       - type: ur10_bridge
         name: bridge
-        params: { robot_id: ur10, model: ur10e, host: 127.0.0.1, frequency: 500, connect_timeout_s: 10,
+        params: { robot_id: ur10, model: ur10e, host: 127.0.0.1, port_base: ${PBD_LAB_PORT_BASE:-0}, frequency: 500, connect_timeout_s: 10,
                   max_linear_speed: 0.3, linear_acceleration: 1.0 }
       - type: ds_policy_executor
         name: executor

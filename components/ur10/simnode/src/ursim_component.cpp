@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace pbd::ursim {
@@ -48,6 +49,8 @@ void UrSim::declare(pbd::Declare<UrSim>& d) {
              "a protective stop can be unlocked only this long after it happened")
       .param("ground_truth_every", &Params::ground_truth_every, "1", 0.0, 1.0e6,
              "publish sim/ground_truth every n-th control step (0: never)")
+      .param("measure_reply_latency", &Params::measure_reply_latency,
+             "measure state -> command latency at the controller's sockets (logged at shutdown; benchmarks)")
       .read("hand", &UrSim::hand_in_, "sim/hand", pbd::QosSpec::state_stream(),
             "a simulated person's hand on the tool (pull twist) and the teach button")
       .when_inactive()
@@ -81,6 +84,10 @@ void UrSim::on_configure() {
   ports_ = server_->ports();
   epoch_ns_ = (pbd::SystemClock().now_ns() / 1000000000) * 1000000000;
   if (p.clock != "none") clock_ = ctx().make_clock_publisher(p.clock_topic, "ursim/" + p.robot_id);
+  if (p.measure_reply_latency) {
+    std::lock_guard<std::mutex> l(latency_mu_);
+    latency_ = std::make_unique<ReplyLatency>(ctl_->period(), 200000);   // 400 s at 500 Hz, 3.2 MB
+  }
 
   truth_.schema_version(pbd::msg::SimGroundTruth_SCHEMA_VERSION);
   truth_.robot_id(p.robot_id);
@@ -134,9 +141,26 @@ void UrSim::stop() {
 
 void UrSim::on_cleanup() { stop(); }
 
+std::optional<ReplyLatency::Summary> UrSim::reply_latency() const {
+  std::lock_guard<std::mutex> l(latency_mu_);
+  if (!latency_) return std::nullopt;
+  return latency_->summary();
+}
+
 void UrSim::on_shutdown() {
   const uint64_t n = steps_.load();
   stop();
+  if (const auto r = reply_latency()) {
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "state -> command at the controller's sockets: %llu cycles answered before the next state, p50 %.0f us, "
+                  "p99 %.0f us, max %.0f us; %llu missed (no command before the next state), %llu excluded (right "
+                  "after a miss), %llu idle; baseline, the simulator's step jitter: p50 %.0f us, p99 %.0f us, max %.0f us",
+                  static_cast<unsigned long long>(r->answered), r->p50_us, r->p99_us, r->max_us,
+                  static_cast<unsigned long long>(r->missed), static_cast<unsigned long long>(r->excluded),
+                  static_cast<unsigned long long>(r->idle), r->jitter_p50_us, r->jitter_p99_us, r->jitter_max_us);
+    log().info(b);
+  }
   log().info("simulated " + std::to_string(n) + " control steps" +
              (params().clock == "none" ? std::string()
                                        : " (clock: " + std::to_string(clock_ticks_.load()) + " ticks, " +
@@ -172,6 +196,18 @@ void UrSim::run() {
       pushes_.clear();
     }
     server_->step_once();
+    const bool measuring = latency_ != nullptr;
+    bool answered = false;   // measuring: the first command after this step's state has been read
+    if (measuring) {
+      std::lock_guard<std::mutex> l(latency_mu_);
+      latency_->emitted(pbd::ur10::net::monotonic_now());
+    }
+    auto note_command = [&] {
+      if (!measuring || answered) return;
+      answered = true;
+      std::lock_guard<std::mutex> l(latency_mu_);
+      latency_->command(pbd::ur10::net::monotonic_now());
+    };
     steps_.fetch_add(1, std::memory_order_relaxed);
     after_step();
     if (clock_) {
@@ -189,7 +225,9 @@ void UrSim::run() {
       if (server_->command_sequence() != seen) streaming = true;   // a client commanded during the last step
       if (streaming) {
         lockstep_waits_.fetch_add(1, std::memory_order_relaxed);
-        if (!server_->wait_for_command(p.command_timeout_s)) {
+        if (server_->wait_for_command(p.command_timeout_s)) {
+          note_command();
+        } else {
           if (stop_.load()) break;
           streaming = false;   // it stopped streaming: run on by the wall clock until it commands again
           command_timeouts_.fetch_add(1, std::memory_order_relaxed);
@@ -208,7 +246,11 @@ void UrSim::run() {
     double now = pbd::ur10::net::monotonic_now();
     if (now > next + 0.25) next = now;   // far behind (a loaded machine, a debugger): restart the schedule
     while (now < next && !stop_.load(std::memory_order_relaxed)) {
-      server_->poll_io(next - now);
+      if (measuring && !answered) {
+        if (server_->wait_for_command(next - now)) note_command();   // serves I/O like poll_io meanwhile
+      } else {
+        server_->poll_io(next - now);
+      }
       now = pbd::ur10::net::monotonic_now();
     }
   }

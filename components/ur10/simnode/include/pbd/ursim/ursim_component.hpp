@@ -15,12 +15,18 @@
 //   clock              none | publish | lockstep: publish the simulated time on `clock_topic` after every
 //                      step, so processes with `clock: topic` follow it; lockstep also waits until every
 //                      follower process has run what fell due (pbd::ClockPublisher)
+// Measurement:
+//   measure_reply_latency  state → command latency at the controller's sockets (pbd::ursim::ReplyLatency: from a
+//                      step's state leaving the simulator to the first streaming command read after it, through
+//                      whatever the clients do in between), with the simulator's own step jitter as the baseline;
+//                      logged at shutdown, and reply_latency() while it runs
 #pragma once
 
 #include <pbd/component.hpp>
 #include <pbd/msg/Execution.h>
 #include <pbd/msg/Simulation.h>
 #include <pbd/runtime.hpp>
+#include <pbd/ursim/reply_latency.hpp>
 #include <pbd/ursim/server.hpp>
 #include <pbd/ursim/sim_controller.hpp>
 
@@ -28,6 +34,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -52,6 +59,7 @@ struct UrSimParams {
   int64_t seed = 1;                  // seed of the noise and of URScript's random()
   double protective_stop_unlock_delay_s = 5.0;   // a protective stop unlocks only this long after it happened [s]
   int64_t ground_truth_every = 1;    // publish sim/ground_truth every n-th step (0: never)
+  bool measure_reply_latency = false;   // measure state → command latency at the sockets (see above)
 };
 
 /// Counters, readable from any thread.
@@ -80,6 +88,8 @@ public:
   UrSimStats stats() const;
   /// The ports the controller listens on (valid after configure).
   Ports ports() const;
+  /// measure_reply_latency: the figures so far (nullopt when not measuring). Thread-safe.
+  std::optional<ReplyLatency::Summary> reply_latency() const;
   /// Simulated time → stamp [ns since the Unix epoch]: the epoch is the wall time of configure, whole seconds.
   int64_t stamp_of(double controller_time_s) const;
 
@@ -96,6 +106,8 @@ private:
   std::unique_ptr<SimController> ctl_;
   std::unique_ptr<Server> server_;
   std::unique_ptr<pbd::ClockPublisher> clock_;
+  std::unique_ptr<ReplyLatency> latency_;   // measure_reply_latency (written by the simulation thread, under latency_mu_)
+  mutable std::mutex latency_mu_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   int64_t epoch_ns_ = 0;
