@@ -34,12 +34,23 @@ foreach(_t pbd_runtime pbd_idl pbd_examples_data)
   endif()
 endforeach()
 
-# Network-namespace tests (suite names starting with Netns) hold the `netns` lock; the others run freely.
+# Network-namespace tests (suite names starting with Netns) hold the `netns` lock; the simulated-lab runs
+# (test_sim_lab.cpp) also hold `sim_lab`, the lock of every lockstep lab test (never two labs at once under -j2);
+# the others run freely.
 gtest_discover_tests(integration_tests
   TEST_FILTER "Netns*"
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS integration RESOURCE_LOCK netns TIMEOUT 150)
 gtest_discover_tests(integration_tests
-  TEST_FILTER "*-Netns*"
+  TEST_FILTER "SimLabLaunch*"
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS integration RESOURCE_LOCK sim_lab TIMEOUT 180)
+gtest_discover_tests(integration_tests
+  TEST_FILTER "*-Netns*:SimLabLaunch*"
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS "integration" TIMEOUT 180)
+# Two locks on one discovered test: a list does not survive gtest_discover_tests' PROPERTIES, so it is set after
+# the discovered tests are included (TEST_INCLUDE_FILES run in order).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sim_lab_locks.cmake
+  "set_tests_properties(NetnsSimLab.SameFileWithMachineRunsTheLabAcrossTwoMachinesInLockstep PROPERTIES RESOURCE_LOCK \"netns;sim_lab\")\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/sim_lab_locks.cmake)
