@@ -66,8 +66,9 @@ processes:
   - name: lab
     machine: local
     restart: never
+    ends_launch: true
     clock: topic
     components:
       - type: lab_runner
         name: runner
-        params: { robot_id: ur10, report_dir: sim_lab_joint_output, end_launch: true }
+        params: { robot_id: ur10, report_dir: sim_lab_joint_output, exit_when_done: true }

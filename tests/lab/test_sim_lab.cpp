@@ -42,7 +42,7 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
   find(c, "trainer")->params["model_dir"] = (out / "models").string();
   find(c, "runner")->params["report_dir"] = out.string();
-  find(c, "runner")->params["end_launch"] = false;
+  find(c, "runner")->params["exit_when_done"] = false;
   ASSERT_GE(c.processes.size(), 3u);
   ASSERT_TRUE(pbd::test::run_lab_until_report(c, out / "report.csv")) << "no report";
 
@@ -77,7 +77,7 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   find(r, "player")->params["path"] = (out / "datasets" / "arc").string();
   find(r, "trainer")->params["model_dir"] = (out / "replay" / "models").string();
   find(r, "runner")->params["report_dir"] = (out / "replay").string();
-  find(r, "runner")->params["end_launch"] = false;
+  find(r, "runner")->params["exit_when_done"] = false;
   ASSERT_TRUE(pbd::test::run_lab_until_report(r, out / "replay" / "report.csv")) << "no replay report";
   const auto replayed = read_csv(out / "replay" / "report.csv");
   ASSERT_EQ(replayed.size(), starts);

@@ -34,7 +34,7 @@ TEST(SimLabJoint, AJointSpaceModelLearnedFromTheSimulatedArmConvergesFromNewStar
   find_component(c, "trainer")->params["model_dir"] = (out / "models").string();
   auto& runner = find_component(c, "runner")->params;
   runner["report_dir"] = out.string();
-  runner["end_launch"] = false;
+  runner["exit_when_done"] = false;
   // three new starts (the lab's default has four): around the first demonstration's start, 5-9 cm away
   runner["start_offsets"] = std::vector<double>{0.05, -0.04, 0.0, -0.04, 0.05, 0.03, 0.06, 0.05, -0.03};
   const double tolerance = std::get<double>(find_component(c, "executor")->params.at("converged_tolerance"));
