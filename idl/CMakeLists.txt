@@ -19,6 +19,7 @@ set(PBD_IDL_FILES
   Example.idl
   System.idl
   Simulation.idl
+  Recording.idl
 )
 list(TRANSFORM PBD_IDL_FILES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/" OUTPUT_VARIABLE _pbd_idl_abs)
 

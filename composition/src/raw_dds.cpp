@@ -196,12 +196,23 @@ bool Reader::take(Sample& out) {
   out.source_time_ns = ns_of(info.source_timestamp);
   out.reception_time_ns = ns_of(info.reception_timestamp);
   out.writer = guid_text(rtps::iHandle2GUID(info.publication_handle));
+  out.writer_sequence = info.sample_identity.sequence_number().to64long();
   return true;
 }
 int Reader::matched_writers() const {
   fdds::SubscriptionMatchedStatus st;
   impl_->r->get_subscription_matched_status(st);
   return st.current_count;
+}
+uint64_t Reader::lost() const {
+  fdds::SampleLostStatus lost;
+  fdds::SampleRejectedStatus rejected;
+  uint64_t n = 0;
+  if (impl_->r->get_sample_lost_status(lost) == ReturnCode_t::RETCODE_OK) n += static_cast<uint64_t>(lost.total_count);
+  if (impl_->r->get_sample_rejected_status(rejected) == ReturnCode_t::RETCODE_OK) {
+    n += static_cast<uint64_t>(rejected.total_count);
+  }
+  return n;
 }
 const std::string& Reader::topic() const { return impl_->topic_name; }
 const std::string& Reader::type() const { return impl_->type; }
@@ -282,6 +293,7 @@ struct Domain::Impl : public fdds::DomainParticipantListener {
   mutable std::mutex mutex;
   mutable std::condition_variable cv;
   std::map<rtps::GUID_t, Endpoint> endpoints;
+  std::map<std::string, Participant> participants;   // by GUID prefix text
 
   // Events delivered on the event thread, one callback at a time.
   struct Event {
@@ -315,6 +327,23 @@ struct Domain::Impl : public fdds::DomainParticipantListener {
   KeyFunction key_fn = cdr_key_function();   // the contract's types; set_key_function replaces it
   bool async_publishing = false;             // the composition's dds.transport.async_publishing
 
+  void on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.info.m_guid.guidPrefix == own_prefix) return;
+    const std::string prefix = prefix_text(info.info.m_guid.guidPrefix);
+    std::lock_guard<std::mutex> l(mutex);
+    if (info.status == rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT ||
+        info.status == rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT) {
+      participants.erase(prefix);
+      return;
+    }
+    Participant who;
+    who.guid_prefix = prefix;
+    who.name = info.info.m_participantName.to_string();
+    for (auto it = info.info.m_properties.begin(); it != info.info.m_properties.end(); ++it) {
+      who.properties[it->first()] = it->second();
+    }
+    participants[prefix] = std::move(who);
+  }
   void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
     const bool gone = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
     Endpoint e;
@@ -525,6 +554,13 @@ std::optional<Endpoint> Domain::wait_writer(const std::string& topic, std::chron
     if ((stop && *stop) || (timeout.count() >= 0 && std::chrono::steady_clock::now() >= end)) return std::nullopt;
     impl_->cv.wait_for(l, std::chrono::milliseconds(100));
   }
+}
+
+std::optional<Participant> Domain::participant_info(const std::string& guid_prefix) const {
+  std::lock_guard<std::mutex> l(impl_->mutex);
+  auto it = impl_->participants.find(guid_prefix);
+  if (it == impl_->participants.end()) return std::nullopt;
+  return it->second;
 }
 
 void Domain::set_key_function(KeyFunction f) {

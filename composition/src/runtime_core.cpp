@@ -1,6 +1,8 @@
 // pbd runtime — executors (tasks, timers, fixed-rate loops, fd watches), component contexts, ports.
 #include "runtime_core.hpp"
 
+#include <pbd/raw.hpp>
+
 #include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
 #include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <fastrtps/rtps/common/Guid.h>
@@ -1553,3 +1555,25 @@ int WriterPort::matched() const {
 }
 
 }  // namespace pbd::detail
+
+namespace pbd::raw {
+
+std::shared_ptr<Domain> process_domain(Context& ctx) {
+  auto* core = dynamic_cast<detail::ComponentCore*>(&ctx);
+  if (!core || !core->participant()) {
+    throw ConfigError("raw::process_domain(): component `" + ctx.name() + "` has no DDS participant (yet)");
+  }
+  // One raw::Domain per participant (it installs the participant's listener), shared by its components.
+  static std::mutex mutex;
+  static std::map<eprosima::fastdds::dds::DomainParticipant*, std::weak_ptr<Domain>> domains;
+  std::lock_guard<std::mutex> l(mutex);
+  auto& w = domains[core->participant()];
+  auto d = w.lock();
+  if (!d) {
+    d = std::make_shared<Domain>(core->participant());
+    w = d;
+  }
+  return d;
+}
+
+}  // namespace pbd::raw

@@ -182,6 +182,7 @@ public:
   std::unique_ptr<ClockPublisher> make_clock_publisher(const std::string& topic, const std::string& source) override;
   /// Set by the host once its participant exists (make_clock_publisher needs it).
   void set_participant(eprosima::fastdds::dds::DomainParticipant* p) { participant_ = p; }
+  eprosima::fastdds::dds::DomainParticipant* participant() const { return participant_; }
   // Logger
   void log(Level level, const std::string& message) override;
 

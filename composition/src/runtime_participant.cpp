@@ -91,6 +91,15 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos = factory->get_default_participant_qos();
   qos.name(participant_name);
+  // Who this participant is, announced in discovery (propagated properties): a recorder keeps them per
+  // writer (pbd::raw::Participant, components/bag/README.md).
+  {
+    char host[256] = {0};
+    if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+    qos.properties().properties().emplace_back("pbd.host", host, true);
+    qos.properties().properties().emplace_back("pbd.pid", std::to_string(::getpid()), true);
+    qos.properties().properties().emplace_back("pbd.machine", machine, true);
+  }
   auto& builtin = qos.wire_protocol().builtin;
   auto& disc = builtin.discovery_config;
   const double announce = composition.dds.lease_announcement_s > 0 ? composition.dds.lease_announcement_s : 0.5;

@@ -1,3 +1,11 @@
-# pbd::bag (label bag): the MCAP layout of DDS recordings, without a participant. The recorder, player
-# and `pbd bag` tests join this folder.
-pbd_add_gtest(bag_tests SOURCES test_conventions.cpp LIBS pbd::bag LABELS bag)
+# pbd::bag (label bag). bag_tests: the MCAP layout of DDS recordings and the recorder's core, without a
+# participant. bag_recorder_tests: the recorder on DDS (domains 11–14). bag_cli_tests: `pbd record` and `pbd bag`
+# end to end, Foxglove's omgidl decoder and @mcap/core on the files (domains 15–16; npm packages from the
+# fixture mcap_npm_install of tests/mcap). The player's tests join this folder.
+pbd_add_gtest(bag_tests SOURCES test_conventions.cpp test_recorder_core.cpp LIBS pbd::bag LABELS bag)
+pbd_add_gtest(bag_recorder_tests SOURCES test_recorder_dds.cpp LIBS pbd::bag LABELS bag PROPERTIES TIMEOUT 120)
+pbd_add_gtest(bag_cli_tests SOURCES test_bag_cli.cpp LIBS pbd::bag pbd::idl_introspect LABELS bag
+              PROPERTIES FIXTURES_REQUIRED mcap_npm TIMEOUT 120)
+add_dependencies(bag_cli_tests pbd)
+target_compile_definitions(bag_cli_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>"
+                           PBD_MCAP_NODE_DIR="${CMAKE_BINARY_DIR}/tests/mcap/node")

@@ -1,6 +1,7 @@
 #include <pbd/bag/conventions.hpp>
 
 #include <cerrno>
+#include <cstdio>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -120,6 +121,21 @@ bool decode_instance(const uint8_t* data, size_t size, InstanceRecord& out, std:
   }
   out.kind = data[0] == 0 ? raw::Sample::Kind::Data : data[0] == 1 ? raw::Sample::Kind::Disposed : raw::Sample::Kind::Unregistered;
   for (size_t i = 0; i < out.key.size(); ++i) out.key[i] = data[1 + i];
+  return true;
+}
+
+std::string dropped_value(uint64_t reader, uint64_t queue) {
+  return "reader=" + std::to_string(reader) + " queue=" + std::to_string(queue);
+}
+
+bool parse_dropped_value(const std::string& v, uint64_t& reader, uint64_t& queue) {
+  unsigned long long r = 0, q = 0;
+  int n = 0;
+  if (std::sscanf(v.c_str(), "reader=%llu queue=%llu%n", &r, &q, &n) != 2 || static_cast<size_t>(n) != v.size()) {
+    return false;
+  }
+  reader = r;
+  queue = q;
   return true;
 }
 

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +31,10 @@
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
 }  // namespace eprosima::fastdds::dds
+
+namespace pbd {
+class Context;
+}  // namespace pbd
 
 namespace pbd::raw {
 
@@ -71,6 +76,17 @@ struct Sample {
   int64_t source_time_ns = 0;         ///< writer's source timestamp [ns since the Unix epoch]
   int64_t reception_time_ns = 0;      ///< local reception time [ns since the Unix epoch]
   std::string writer;                 ///< writer GUID as text (received samples)
+  int64_t writer_sequence = 0;        ///< the writer's RTPS sequence number (received samples; 0: unknown).
+                                      ///< Per writer they rise by 1 for every sample written, so a gap is a
+                                      ///< sample this reader did not get (network loss, history overflow).
+};
+
+/// Another participant, learned from discovery: its name and the properties it propagates (participants
+/// of this project announce `pbd.host`, `pbd.pid`, `pbd.machine`; see make_participant_qos).
+struct Participant {
+  std::string guid_prefix;            ///< GUID prefix as text (Endpoint::participant)
+  std::string name;                   ///< participant name ("pbd/sim-lab/control")
+  std::map<std::string, std::string> properties;   ///< propagated properties
 };
 
 /// Computes the key hash of a keyed sample from its bytes when the writer did not send it inline (other
@@ -92,6 +108,8 @@ public:
   /// Takes the next sample (data, dispose or unregister); false when none is there.
   bool take(Sample& out);
   int matched_writers() const;        ///< writers matched right now
+  /// Samples Fast DDS reported lost (SAMPLE_LOST) or rejected (SAMPLE_REJECTED) for this reader so far.
+  uint64_t lost() const;
   const std::string& topic() const;
   const std::string& type() const;
   bool keyed() const;
@@ -154,6 +172,8 @@ public:
 
   /// Endpoints of other participants known now.
   std::vector<Endpoint> endpoints() const;
+  /// The participant of GUID prefix `guid_prefix` (Endpoint::participant), if discovery announced it.
+  std::optional<Participant> participant_info(const std::string& guid_prefix) const;
   /// Waits for a writer of `topic` (timeout < 0: forever); nullopt on timeout or when `stop` becomes true.
   std::optional<Endpoint> wait_writer(const std::string& topic, std::chrono::nanoseconds timeout,
                                       const std::atomic<bool>* stop = nullptr) const;
@@ -177,5 +197,13 @@ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The raw view of the participant of the process that hosts the component of `ctx` (recorder, player
+/// components): one Domain per process participant, shared by its components and created on first use;
+/// the component drops its pointer in on_cleanup / on_shutdown at the latest. Raw endpoints cannot use a
+/// type name that a component of the same process registered compiled, and the topics of the process's own
+/// participant are not discovered: a recorder runs in a process of its own. Throws ConfigError when the
+/// context is not the runtime's or its process has no participant yet.
+std::shared_ptr<Domain> process_domain(Context& ctx);
 
 }  // namespace pbd::raw

@@ -9,7 +9,7 @@ mkdir -p "$dest"
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
   echo "unavailable: node/npm not on PATH (Debian: apt-get install nodejs npm)" > "$status"; cat "$status"; exit 0
 fi
-cp "$src/package.json" "$src/check_mcap.js" "$dest/"
+cp "$src/package.json" "$src"/*.js "$dest/"
 if [[ -f "$dest/node_modules/.pbd-installed" ]] && cmp -s "$src/package.json" "$dest/node_modules/.pbd-installed"; then
   echo ok > "$status"; echo "npm packages already installed in $dest"; exit 0
 fi

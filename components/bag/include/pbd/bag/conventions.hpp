@@ -54,6 +54,25 @@ inline constexpr const char* kKeyStrength = "dds.ownership_strength"; ///< integ
 inline constexpr const char* kKeyRepresentation = "dds.representation";  ///< "XCDR1" or "XCDR1,XCDR2"; "" = XCDR1
 inline constexpr const char* kKeyInstanceOf = "dds.instance_of";      ///< instance channel: the data channel's topic
 
+// Metadata records of a recording (MCAP Metadata, values are text). Added by the recorder (issue 11 item 2).
+/// At the start of every file: recorder (name), host, pid, file_index, started_ns, compression, durability.
+inline constexpr const char* kMetaRecording = "pbd.recording";
+/// One per writer of a recorded topic (when the file opens, and when a writer appears while it is open):
+/// topic, type, guid, participant (GUID prefix), participant_name, host, pid, machine (the `pbd.*`
+/// properties its participant announces; "" when it announced none), qos (raw::Qos::describe()).
+inline constexpr const char* kMetaWriter = "pbd.writer";
+/// At the end of every file: key = topic, value = "reader=N queue=M" — samples of that topic lost, while
+/// this file was open, before the recorder took them (DDS sequence gaps, SAMPLE_LOST/REJECTED) and because
+/// the writer thread's queue was full. Every recorded topic is listed (zeros too): no record = the file
+/// was not closed (a killed recorder), not "no drops".
+inline constexpr const char* kMetaDropped = "pbd.dropped";
+/// At the end of every file: messages, stopped_ns, dropped_total (all topics, this file).
+inline constexpr const char* kMetaRecordingEnd = "pbd.recording_end";
+
+/// "reader=N queue=M" (kMetaDropped values) and back; false for other text.
+std::string dropped_value(uint64_t reader, uint64_t queue);
+bool parse_dropped_value(const std::string& v, uint64_t& reader, uint64_t& queue);
+
 /// What a recording keeps of a topic.
 struct TopicInfo {
   std::string topic;

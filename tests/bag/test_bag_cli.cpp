@@ -1,0 +1,327 @@
+// `pbd record` and `pbd bag` end to end (domains 15–16), running the built `pbd`: a recording stopped with
+// Ctrl-C (SIGINT) is complete, `pbd bag info / cat / export` show it, Foxglove's omgidl decoder
+// (@foxglove/omgidl-parser + -serialization, npm fixture mcap_npm_install) decodes every contract-type
+// message, @mcap/core accepts it; a `pbd record` killed with SIGKILL leaves a file readable up to its last
+// chunk and `pbd bag recover` makes it complete (accepted by @mcap/core); a file whose schema is an older
+// version of a type than this build's is decoded by `pbd bag cat` with its own schema.
+#include "bag_test_util.hpp"
+
+#include <pbd/idl/idl_text.hpp>
+#include <pbd/idl/introspect.hpp>
+#include <pbd/msg/Example.h>
+#include <pbd/msg/ExamplePubSubTypes.h>
+#include <pbd/msg/Robot.h>
+#include <pbd/msg/RobotPubSubTypes.h>
+#include <pbd/topic_traits.hpp>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace pbd::test {
+namespace {
+
+using namespace std::chrono_literals;
+
+Composition domain_composition(int domain) {
+  Composition c;
+  c.name = "bag-cli-test";
+  c.dds.domain = domain;
+  MachineSpec m;
+  m.name = "localhost";
+  m.address = "127.0.0.1";
+  c.machines.push_back(m);
+  return c;
+}
+
+template <class T>
+raw::Sample to_raw(const T& msg) {
+  typename TopicTraits<T>::PubSubType ps;
+  raw::Sample s;
+  auto* m = const_cast<T*>(&msg);
+  eprosima::fastrtps::rtps::SerializedPayload_t pl(ps.getSerializedSizeProvider(m)());
+  EXPECT_TRUE(ps.serialize(m, &pl));
+  s.cdr.assign(pl.data, pl.data + pl.length);
+  if (TopicTraits<T>::keyed) {
+    eprosima::fastrtps::rtps::InstanceHandle_t h;
+    EXPECT_TRUE(ps.getKey(m, &h, false));
+    s.has_key = true;
+    std::memcpy(s.key.data(), h.value, 16);
+  }
+  return s;
+}
+
+pbd::msg::RobotState state(uint64_t seq) {
+  pbd::msg::RobotState s;
+  s.schema_version(TopicTraits<pbd::msg::RobotState>::schema_version);
+  s.robot_id("ur10");
+  s.seq(seq);
+  s.tcp_pose().position().x(0.25 + 0.001 * static_cast<double>(seq));
+  s.q()[2] = -1.5;
+  return s;
+}
+
+/// Runs a shell command, returns (exit code, stdout+stderr).
+std::pair<int, std::string> sh(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return {-1, ""};
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = ::pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+/// `pbd ARGS...` as a child process (stdout/stderr to `log`).
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    FILE* f = std::freopen(log.c_str(), "w", stdout);
+    (void)f;
+    ::dup2(::fileno(stdout), 2);
+    std::vector<char*> argv;
+    std::string bin = PBD_CLI;
+    argv.push_back(bin.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(bin.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid, std::chrono::seconds timeout = 20s) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  int st = 0;
+  while (::waitpid(pid, &st, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > end) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &st, 0);
+      return -2;
+    }
+    std::this_thread::sleep_for(10ms);
+  }
+  return WIFEXITED(st) ? WEXITSTATUS(st) : WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string node_status() {
+  std::ifstream f(std::string(PBD_MCAP_NODE_DIR) + "/STATUS");
+  std::string s;
+  std::getline(f, s);
+  return s;
+}
+std::string node(const std::string& script, const std::string& file) {
+  return sh("cd '" + std::string(PBD_MCAP_NODE_DIR) + "' && node " + script + " '" + file + "'").second;
+}
+
+/// Publishes robot/state (keyed), example/events (unkeyed) and acme/widget (a type unknown to this build).
+struct Publisher {
+  std::shared_ptr<raw::Domain> d;
+  std::unique_ptr<raw::Writer> st, ev, wd;
+  uint64_t n = 0;
+  explicit Publisher(int domain) {
+    d = std::make_shared<raw::Domain>(domain_composition(domain), "localhost", "bag-cli-writers", false);
+    raw::Qos q;
+    q.reliable = true;
+    st = d->writer("robot/state", "pbd::msg::RobotState", true, q, 1000);
+    ev = d->writer("example/events", "pbd::msg::ExampleEvent", false, q, 1000);
+    wd = d->writer("acme/widget", "acme::Widget", false, q, 1000);
+  }
+  bool matched() { return st->matched_readers() > 0 && ev->matched_readers() > 0 && wd->matched_readers() > 0; }
+  void publish() {
+    st->write(to_raw(state(n)));
+    pbd::msg::ExampleEvent e;
+    e.schema_version(TopicTraits<pbd::msg::ExampleEvent>::schema_version);
+    e.seq(n);
+    e.text("event, \"" + std::to_string(n) + "\"");
+    ev->write(to_raw(e));
+    raw::Sample w;
+    w.cdr = payload(9, static_cast<uint8_t>(n));
+    wd->write(w);
+    ++n;
+  }
+};
+
+TEST(BagCli, RecordCtrlCThenInfoCatExportAndFoxgloveDecodes) {
+  TempDir d("cli");
+  const std::string file = d.file("run.mcap");
+  Publisher pub(15);
+  const pid_t rec = spawn({"record", "-o", file, "--domain", "15", "--compression", "lz4"}, d.file("record.log"));
+  ASSERT_TRUE(eventually([&] { return pub.matched(); }, 15s)) << slurp(d.file("record.log"));
+  for (int i = 0; i < 50; ++i) {
+    pub.publish();
+    std::this_thread::sleep_for(2ms);
+  }
+  std::this_thread::sleep_for(500ms);   // reliable: everything is delivered before the stop
+  ::kill(rec, SIGINT);
+  ASSERT_EQ(wait_exit(rec), 0) << slurp(d.file("record.log"));
+  const std::string log = slurp(d.file("record.log"));
+  EXPECT_NE(log.find("150 messages"), std::string::npos) << log;   // the summary
+  EXPECT_NE(log.find("0 dropped"), std::string::npos) << log;
+
+  auto [rc_info, info] = sh(std::string(PBD_CLI) + " bag info " + file);
+  EXPECT_EQ(rc_info, 0) << info;
+  for (const char* want : {"robot/state", "example/events", "acme/widget", "pbd::msg::RobotState", "acme::Widget",
+                           "messages:    150 (+50 instance records)", "compression lz4", "dropped:     0"}) {
+    EXPECT_NE(info.find(want), std::string::npos) << want << " in\n" << info;
+  }
+  EXPECT_EQ(info.find("_pbd/instances"), std::string::npos) << "instance channels are hidden";
+
+  auto [rc_cat, cat] = sh(std::string(PBD_CLI) + " bag cat " + file + " --topic robot/state --count 2");
+  EXPECT_EQ(rc_cat, 0) << cat;
+  EXPECT_NE(cat.find("robot_id: \"ur10\""), std::string::npos) << cat;
+  EXPECT_NE(cat.find("x: 0.251"), std::string::npos) << cat;
+  EXPECT_EQ(cat.find("seq 3 "), std::string::npos) << "--count 2";
+  auto [rc_w, widget] = sh(std::string(PBD_CLI) + " bag cat " + file + " --topic acme/widget --count 1");
+  EXPECT_EQ(rc_w, 0);
+  EXPECT_NE(widget.find("no omgidl schema"), std::string::npos) << widget;
+
+  const std::string csv = d.file("state.csv");
+  auto [rc_x, xout] = sh(std::string(PBD_CLI) + " bag export " + file + " --topic robot/state -o " + csv);
+  EXPECT_EQ(rc_x, 0) << xout;
+  std::ifstream f(csv);
+  std::string header, row;
+  std::getline(f, header);
+  EXPECT_EQ(header.rfind("log_time_ns,publish_time_ns,sequence,schema_version,robot_id,seq,", 0), 0u) << header;
+  EXPECT_NE(header.find(",tcp_pose.position.x,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",q[2],"), std::string::npos) << header;
+  int rows = 0;
+  while (std::getline(f, row)) ++rows;
+  EXPECT_EQ(rows, 50);
+  const std::string csv2 = d.file("events.csv");
+  EXPECT_EQ(sh(std::string(PBD_CLI) + " bag export " + file + " --topic example/events -o " + csv2).first, 0);
+  EXPECT_NE(slurp(csv2).find("\"event, \"\"3\"\"\""), std::string::npos) << "CSV quoting";
+  auto [rc_bad, bad] = sh(std::string(PBD_CLI) + " bag export " + file + " --topic acme/widget -o " + d.file("w.csv"));
+  EXPECT_EQ(rc_bad, 1);
+  EXPECT_NE(bad.find("no omgidl schema"), std::string::npos) << bad;
+
+  const std::string status = node_status();
+  if (status != "ok") GTEST_SKIP() << "npm packages (fixture mcap_npm_install): " << (status.empty() ? "not installed" : status);
+  const std::string fox = node("check_omgidl.js", file);
+  EXPECT_NE(fox.find("TOPIC robot/state pbd::msg::RobotState 50 0"), std::string::npos) << fox;
+  EXPECT_NE(fox.find("TOPIC example/events pbd::msg::ExampleEvent 50 0"), std::string::npos) << fox;
+  EXPECT_NE(fox.find("\"robot_id\":\"ur10\""), std::string::npos) << fox;
+  EXPECT_EQ(fox.find("FAIL"), std::string::npos) << fox;
+  EXPECT_NE(fox.find("DONE"), std::string::npos) << fox;
+  const std::string core = node("check_mcap.js", file);
+  EXPECT_NE(core.find("DONE true"), std::string::npos) << core;
+}
+
+TEST(BagCli, SigkillLeavesChunksAndRecoverCompletesIt) {
+  TempDir d("kill");
+  const std::string file = d.file("killed.mcap");
+  Publisher pub(16);
+  const pid_t rec = spawn({"record", "-o", file, "--domain", "16", "--chunk-seconds", "0.1", "robot/state"},
+                          d.file("record.log"));
+  ASSERT_TRUE(eventually([&] { return pub.st->matched_readers() > 0; }, 15s)) << slurp(d.file("record.log"));
+  for (int i = 0; i < 300; ++i) {
+    pub.publish();
+    std::this_thread::sleep_for(3ms);
+  }
+  std::this_thread::sleep_for(400ms);   // > the chunk time: the chunks so far are on disk
+  ::kill(rec, SIGKILL);
+  ASSERT_EQ(wait_exit(rec), 128 + SIGKILL);
+  // Readable up to its last complete chunk, without a summary: every message from the first on, in order.
+  const ReadBack rb = read_back(file);
+  EXPECT_FALSE(rb.summary);
+  const auto m = rb.on("robot/state");
+  ASSERT_GE(m.size(), 250u) << "at most the open chunk (0.1 s) may be lost";
+  for (size_t i = 0; i < m.size(); ++i) {
+    ASSERT_EQ(m[i].sequence, i + 1);
+    ASSERT_EQ(m[i].data, to_raw(state(i)).cdr) << i;
+  }
+  const std::string fixed = d.file("recovered.mcap");
+  auto [rc, out] = sh(std::string(PBD_CLI) + " bag recover " + file + " -o " + fixed);
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("recovered " + std::to_string(m.size() + m.size()) + " messages"), std::string::npos)
+      << out << " (data + instance records)";
+  const ReadBack fb = read_back(fixed);
+  ASSERT_TRUE(fb.summary);
+  EXPECT_EQ(fb.on("robot/state").size(), m.size());
+  auto [rc_i, info] = sh(std::string(PBD_CLI) + " bag info " + file);
+  EXPECT_EQ(rc_i, 0) << info;
+  EXPECT_NE(info.find("no usable summary"), std::string::npos) << info;
+  EXPECT_NE(info.find("dropped:     unknown"), std::string::npos) << info;
+  const std::string status = node_status();
+  if (status != "ok") GTEST_SKIP() << "npm packages (fixture mcap_npm_install): " << (status.empty() ? "not installed" : status);
+  const std::string core = node("check_mcap.js", fixed);
+  EXPECT_NE(core.find("DONE true"), std::string::npos) << core;
+  EXPECT_EQ(core.find("ERROR"), std::string::npos) << core;
+  const std::string fox = node("check_omgidl.js", fixed);
+  EXPECT_NE(fox.find("TOPIC robot/state pbd::msg::RobotState " + std::to_string(m.size()) + " 0"), std::string::npos) << fox;
+}
+
+TEST(BagCli, TypeEvolutionCatDecodesAnOlderSchema) {
+  // A recording made by a build whose ExampleEvent was version 1 without `text` but with a `level`
+  // field: this build (another layout) decodes it with the file's own schema.
+  TempDir d("evolve");
+  const std::string v1 =
+      "module pbd {\nmodule msg {\n"
+      "const unsigned short ExampleEvent_SCHEMA_VERSION = 1;\n"
+      "struct ExampleEvent {\n"
+      "  unsigned short schema_version;\n"
+      "  unsigned long long seq;\n"
+      "  long long stamp_ns;\n"
+      "  long level;\n"
+      "};\n};\n};\n";
+  ASSERT_NE(std::string(pbd::idl::idl_text("pbd::msg::ExampleEvent")), v1);
+  pbd::idl::TypeLibrary lib;
+  lib.parse_string(v1, "v1");
+  const auto& t = lib.at("pbd::msg::ExampleEvent");
+  pbd::idl::Value v = pbd::idl::default_value(t);
+  for (auto& [n, f] : v.fields) {
+    if (n == "schema_version") f.u = 1;
+    if (n == "seq") f.u = 41;
+    if (n == "level") f.i = -7;
+  }
+  const auto bytes = pbd::idl::encode(t, v);
+  const std::string file = d.file("old.mcap");
+  {
+    mcap::WriterOptions wo;
+    wo.profile = bag::kProfile;
+    mcap::Writer w(file, wo);
+    const uint16_t s = w.add_schema("pbd::msg::ExampleEvent", bag::kSchemaEncoding, v1);
+    bag::TopicInfo ti{"example/events", "pbd::msg::ExampleEvent", false, {}};
+    const uint16_t c = w.add_channel(s, "example/events", bag::kMessageEncoding, bag::channel_metadata(ti));
+    w.add_message(c, 1, 1000, 900, bytes.data(), bytes.size());
+    w.close();
+  }
+  auto [rc, cat] = sh(std::string(PBD_CLI) + " bag cat " + file);
+  EXPECT_EQ(rc, 0) << cat;
+  EXPECT_NE(cat.find("schema_version: 1"), std::string::npos) << cat;
+  EXPECT_NE(cat.find("seq: 41"), std::string::npos) << cat;
+  EXPECT_NE(cat.find("level: -7"), std::string::npos) << cat;
+  EXPECT_EQ(cat.find("text"), std::string::npos) << cat;
+  auto [rc_x, x] = sh(std::string(PBD_CLI) + " bag export " + file + " --topic example/events -o " + d.file("old.csv"));
+  EXPECT_EQ(rc_x, 0) << x;
+  EXPECT_NE(slurp(d.file("old.csv")).find(",1,41,0,-7"), std::string::npos) << slurp(d.file("old.csv"));
+  // A corrupt file: the error names the file and the offset.
+  const std::string bad = d.file("bad.mcap");
+  {
+    std::string b = slurp(file);
+    b.resize(b.size() / 2);
+    std::ofstream(bad) << b;
+  }
+  auto [rc_b, out_b] = sh(std::string(PBD_CLI) + " bag cat " + bad);
+  EXPECT_NE(out_b.find(bad), std::string::npos) << out_b;
+  EXPECT_NE(out_b.find("byte"), std::string::npos) << out_b;
+  (void)rc_b;
+}
+
+}  // namespace
+}  // namespace pbd::test
