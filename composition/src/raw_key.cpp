@@ -90,7 +90,11 @@ KeyFunction cdr_key_function() {
     KeyedType* k = keyed_type(type);
     if (!k) return false;
     try {
-      const idl::Value v = idl::decode(*k->type, cdr, size);
+      // Keys are small top-level members: long lists (a 307,200-value depth image) are checked but not kept,
+      // or a large keyed sample would hold the reader's lock for tens of ms (and with it every topic's delivery).
+      idl::DecodeOptions o;
+      o.keep_items = 256;
+      const idl::Value v = idl::decode(*k->type, cdr, size, o);
       idl::Value kv;
       kv.tag = idl::Value::Tag::Struct;
       kv.type = &k->key;
