@@ -1,9 +1,10 @@
-// `pbd record` and `pbd bag` end to end (domains 15–16), running the built `pbd`: a recording stopped with
+// `pbd record` and `pbd bag` end to end (domains 15–17), running the built `pbd`: a recording stopped with
 // Ctrl-C (SIGINT) is complete, `pbd bag info / cat / export` show it, Foxglove's omgidl decoder
 // (@foxglove/omgidl-parser + -serialization, npm fixture mcap_npm_install) decodes every contract-type
 // message, @mcap/core accepts it; a `pbd record` killed with SIGKILL leaves a file readable up to its last
 // chunk and `pbd bag recover` makes it complete (accepted by @mcap/core); a file whose schema is an older
-// version of a type than this build's is decoded by `pbd bag cat` with its own schema.
+// version of a type than this build's is decoded by `pbd bag cat` with its own schema; the mcap_recorder
+// component in a composition run by `pbd launch`.
 #include "bag_test_util.hpp"
 
 #include <pbd/idl/idl_text.hpp>
@@ -321,6 +322,45 @@ TEST(BagCli, TypeEvolutionCatDecodesAnOlderSchema) {
   EXPECT_NE(out_b.find(bad), std::string::npos) << out_b;
   EXPECT_NE(out_b.find("byte"), std::string::npos) << out_b;
   (void)rc_b;
+}
+
+TEST(BagCli, McapRecorderComponentRecordsWhileActive) {
+  // A composition (domain 17) with an example source in one process and the mcap_recorder in another, run by
+  // `pbd launch --duration`: the component records the source's topic and closes the file at shutdown.
+  TempDir d("component");
+  const std::string file = d.file("comp.mcap");
+  const std::string yaml = d.file("rec.yaml");
+  std::ofstream(yaml) << "name: bag_component_test\n"
+                         "dds: { domain: 17, discovery: multicast, lease_announcement_s: 0.5 }\n"
+                         "machines:\n  local: { address: 127.0.0.1 }\n"
+                         "processes:\n"
+                         "  - name: recording\n    machine: local\n    restart: never\n    components:\n"
+                         "      - { type: mcap_recorder, name: rec, params: { output: '" << file << "', compression: lz4 } }\n"
+                         "  - name: producer\n    machine: local\n    restart: never\n    components:\n"
+                         "      - { type: example_source, name: source, params: { rate_hz: 50, payload_bytes: 64 } }\n";
+  auto [rc, out] = sh(std::string(PBD_CLI) + " launch " + yaml + " --duration 4");
+  ASSERT_EQ(rc, 0) << out;
+  const ReadBack rb = read_back(file);
+  ASSERT_TRUE(rb.summary) << out;
+  const auto m = rb.on("example/samples");
+  EXPECT_GE(m.size(), 50u) << out;   // ~3 s at 50 Hz after discovery
+  const auto* c = rb.channel("example/samples");
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(rb.schemas.at(c->schema_id).name, "pbd::msg::ExampleSample");
+  EXPECT_EQ(rb.channel("recording/status"), nullptr) << "its own ports are not recorded";
+  ASSERT_NE(rb.meta(bag::kMetaRecording), nullptr);
+  EXPECT_EQ(rb.meta(bag::kMetaRecording)->metadata.at("recorder"), "rec");
+  ASSERT_NE(rb.meta(bag::kMetaDropped), nullptr);
+  EXPECT_EQ(rb.meta(bag::kMetaDropped)->metadata.at("example/samples"), "reader=0 queue=0");
+  std::string writers;
+  for (const auto& md : rb.metadata) {
+    if (md.name != bag::kMetaWriter) continue;
+    for (const auto& [k, v] : md.metadata) writers += k + "=" + v + " ";
+    writers += "\n";
+  }
+  EXPECT_NE(writers.find("participant_name=pbd/bag_component_test/producer"), std::string::npos) << writers;
+  EXPECT_NE(writers.find("machine=local"), std::string::npos) << writers;
+  EXPECT_NE(writers.find("topic=example/samples"), std::string::npos) << writers;
 }
 
 }  // namespace

@@ -300,7 +300,8 @@ int cat(const std::string& file, const pbd::cli::Args& args) {
           << "` unknown to the recorder; " << m.size << " bytes) " << hex(m.data, m.size) << "\n";
       } else {
         try {
-          o << pbd::idl::decode_to_text(*t, m.data, m.size, to);
+          const std::string text = pbd::idl::decode_to_text(*t, m.data, m.size, to);
+          o << text << (text.empty() || text.back() != '\n' ? "\n" : "");
         } catch (const std::exception& e) {
           o << "(does not decode as " << m.schema->name << ": " << e.what() << ") " << hex(m.data, m.size) << "\n";
         }
