@@ -628,6 +628,13 @@ void apply(Q& q, const Qos& o, int depth) {
   q.ownership().kind = o.exclusive_ownership ? fdds::EXCLUSIVE_OWNERSHIP_QOS : fdds::SHARED_OWNERSHIP_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = std::max(depth, 1);
+  // Fast DDS's default resource limits allow 10 instances: the 11th instance of a keyed topic (an 11th
+  // component's heartbeat, an 11th robot) would be refused. `depth` per instance, up to 4096 instances;
+  // memory is allocated as needed (allocated_samples is the initial reservation).
+  q.resource_limits().max_instances = 4096;
+  q.resource_limits().max_samples_per_instance = std::max(depth, 1);
+  q.resource_limits().max_samples = 4096 * std::max(depth, 1);
+  q.resource_limits().allocated_samples = std::min(std::max(depth, 1), 64);
 }
 fdds::DataRepresentationQosPolicy representation_policy(const Qos& o) {
   fdds::DataRepresentationQosPolicy p;

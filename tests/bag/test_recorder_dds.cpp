@@ -1,8 +1,9 @@
-// pbd::bag::Recorder over DDS (domains 11–14): live contract topics (keyed RobotState, unkeyed ExampleEvent)
+// pbd::bag::Recorder over DDS (domains 11–14, 18): live contract topics (keyed RobotState, unkeyed ExampleEvent)
 // and a type this build does not know (a raw writer with a made-up type name) read back with equal bytes, keys,
 // QoS and times, and the writer's host; include / exclude / regex; remote start / pause / stop through
 // recording/control with recording/status; drops of a full writer-thread queue counted and in the file;
-// historical samples of a transient-local writer are not counted as drops.
+// historical samples of a transient-local writer are not counted as drops; more instances than Fast DDS's
+// default resource limits.
 #include "bag_test_util.hpp"
 
 #include <pbd/bag/recorder.hpp>
@@ -412,6 +413,36 @@ TEST(BagRecorderDds, FullQueueDropsCountedHistoryIsNot) {
   const ReadBack rb = read_back(d.file("drops.mcap"));
   EXPECT_EQ(rb.on("data/latched").size(), 15u);
   EXPECT_EQ(rb.meta(bag::kMetaDropped)->metadata.at("data/latched"), "reader=0 queue=30");
+  w.reset();
+}
+
+TEST(BagRecorderDds, ManyInstancesOfAKeyedTopic) {
+  // More instances than Fast DDS's default resource limits (10) allow: every one is published and recorded.
+  TempDir d("instances");
+  auto peer = std::make_shared<raw::Domain>(domain_composition(18), "localhost", "bag-test-writers", false);
+  raw::Qos q;
+  q.reliable = true;
+  auto w = peer->writer("robot/state", "pbd::msg::RobotState", true, q, 10);
+  auto rd = std::make_shared<raw::Domain>(domain_composition(18), "localhost", "bag-test-recorder");
+  bag::Recorder rec(rd, recorder_options(d, "many.mcap"));
+  ASSERT_TRUE(w->wait_matched(1, 10s));
+  std::set<raw::KeyHash> keys;
+  for (int i = 0; i < 40; ++i) {
+    raw::Sample s = to_raw(state("robot-" + std::to_string(i), static_cast<uint64_t>(i)));
+    keys.insert(s.key);
+    ASSERT_TRUE(w->write(s)) << "instance " << i;
+  }
+  ASSERT_TRUE(eventually([&] { return !rec.status().topics.empty() && rec.status().topics[0].received == 40; }))
+      << bag::summary_text(rec.status());
+  rec.close();
+  EXPECT_EQ(rec.status().dropped, 0u);
+  std::set<raw::KeyHash> recorded;
+  for (const auto& m : read_back(d.file("many.mcap")).on(bag::instance_topic("robot/state"))) {
+    bag::InstanceRecord r;
+    ASSERT_TRUE(bag::decode_instance(m.data.data(), m.data.size(), r));
+    recorded.insert(r.key);
+  }
+  EXPECT_EQ(recorded, keys);
   w.reset();
 }
 

@@ -168,7 +168,7 @@ TEST(IdlText, ListsEveryTopicTypeOnce) {
 #undef PBD_TEST_NAME
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(pbd::idl::type_names(), expected);
-  EXPECT_EQ(expected.size(), 24u);   // 18 + RobotControl (Robot.idl) + ComponentHeartbeat (System.idl) + ExampleEvent + SimHand, SimGroundTruth (Simulation.idl) + ExecutorControl
+  EXPECT_EQ(expected.size(), 26u);   // 18 + RobotControl (Robot.idl) + ComponentHeartbeat (System.idl) + ExampleEvent + SimHand, SimGroundTruth (Simulation.idl) + ExecutorControl + RecordingControl, RecordingStatus (Recording.idl)
   EXPECT_NE(pbd::idl::idl_text("pbd/msg/RobotState"), nullptr);
   EXPECT_EQ(pbd::idl::idl_text("pbd::msg::NoSuchType"), nullptr);
   EXPECT_EQ(std::string(pbd::idl::idl_text("pbd::msg::RobotState")).find("#include"), std::string::npos);
@@ -177,7 +177,7 @@ TEST(IdlText, ListsEveryTopicTypeOnce) {
 TEST(IdlText, SourceFilesParseToTheSameTopicTypes) {
   TypeLibrary lib;
   for (const char* f : {"Common.idl", "Robot.idl", "Demonstration.idl", "Training.idl", "Execution.idl",
-                        "Sensing.idl", "Example.idl", "System.idl", "Simulation.idl"})
+                        "Sensing.idl", "Example.idl", "System.idl", "Simulation.idl", "Recording.idl"})
     lib.parse_file(std::string(PBD_IDL_SOURCE_DIR) + "/" + f);
   std::vector<std::string> topics;
   for (const auto& n : lib.struct_names()) {
