@@ -153,11 +153,18 @@ struct Recorder::Impl {
     WriterInfo w{e.topic, e.type, e.guid, e.participant, pp ? pp->name : std::string(), prop("pbd.host"),
                  prop("pbd.pid"), prop("pbd.machine"), e.qos};
     std::unique_lock<std::mutex> l(mu);
-    if (stop) return;
+    if (stop || refused.count(e.topic)) return;   // refused once (said so): not tried again per writer
     auto it = readers.find(e.topic);
     if (it != readers.end()) {
       // Another writer of a recorded topic: kept as metadata (a different type is refused by add_topic).
+      const raw::Qos& rq = it->second->reader->qos();
+      const bool matches = (!rq.reliable || e.qos.reliable) && (!rq.transient_local || e.qos.transient_local);
       l.unlock();
+      if (!matches) {
+        std::cerr << "pbd record: topic `" << e.topic << "`: writer " << e.guid << " offers " << e.qos.describe()
+                  << ", weaker than the first writer's (" << rq.describe()
+                  << ") that the recorder's reader asks for: its samples are not recorded\n";
+      }
       try {
         core->add_topic({e.topic, e.type, e.keyed, e.qos});
         core->add_writer(w);
