@@ -1,8 +1,9 @@
-// pbd::bag::Recorder over DDS (domains 11–14, 18): live contract topics (keyed RobotState, unkeyed ExampleEvent)
+// pbd::bag::Recorder over DDS (domains 11–14, 18, 19): live contract topics (keyed RobotState, unkeyed ExampleEvent)
 // and a type this build does not know (a raw writer with a made-up type name) read back with equal bytes, keys,
 // QoS and times, and the writer's host; include / exclude / regex; remote start / pause / stop through
 // recording/control with recording/status; drops of a full writer-thread queue counted and in the file;
-// historical samples of a transient-local writer are not counted as drops; more instances than Fast DDS's
+// historical samples of a transient-local writer are not counted as drops; a reader history overflow counted
+// from the writer's sequence gaps; more instances than Fast DDS's
 // default resource limits.
 #include "bag_test_util.hpp"
 
@@ -17,6 +18,7 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
@@ -413,6 +415,66 @@ TEST(BagRecorderDds, FullQueueDropsCountedHistoryIsNot) {
   const ReadBack rb = read_back(d.file("drops.mcap"));
   EXPECT_EQ(rb.on("data/latched").size(), 15u);
   EXPECT_EQ(rb.meta(bag::kMetaDropped)->metadata.at("data/latched"), "reader=0 queue=30");
+  w.reset();
+}
+
+TEST(BagRecorderDds, ReaderHistoryOverflowIsCountedFromSequenceGaps) {
+  // The recorder's reader (KEEP_LAST 1) is held while the writer sends 19 samples: 18 are overwritten in its
+  // history before they are taken, and the gap in the writer's sequence numbers counts them.
+  TempDir d("gaps");
+  auto peer = std::make_shared<raw::Domain>(domain_composition(19), "localhost", "bag-test-writers", false);
+  raw::Qos q;
+  q.reliable = true;
+  auto w = peer->writer("data/fast", "acme::Blob", false, q, 100);
+  auto rd = std::make_shared<raw::Domain>(domain_composition(19), "localhost", "bag-test-recorder");
+  auto o = recorder_options(d, "gaps.mcap");
+  o.reader_depth = 1;
+  o.control = false;
+  std::mutex mu;
+  std::condition_variable cv;
+  bool hold = false;
+  std::atomic<bool> held{false};
+  o.reader_hook = [&](const std::string& topic) {
+    if (topic != "data/fast") return;
+    std::unique_lock<std::mutex> l(mu);
+    if (hold) held = true;
+    cv.wait(l, [&] { return !hold; });
+  };
+  bag::Recorder rec(rd, o);
+  ASSERT_TRUE(w->wait_matched(1, 10s));
+  auto write = [&](uint8_t i) {
+    raw::Sample s;
+    s.cdr = payload(8, i);
+    ASSERT_TRUE(w->write(s));
+  };
+  auto received = [&] { return rec.status().topics.empty() ? 0 : rec.status().topics[0].received; };
+  write(1);
+  ASSERT_TRUE(eventually([&] { return received() == 1; }));
+  {
+    std::lock_guard<std::mutex> l(mu);
+    hold = true;
+  }
+  write(2);                                              // wakes the reader thread into the hook
+  ASSERT_TRUE(eventually([&] { return held.load(); }));
+  for (uint8_t i = 3; i <= 20; ++i) write(i);           // the history keeps only the last (20)
+  std::this_thread::sleep_for(200ms);                    // delivered (reliable, one host)
+  {
+    std::lock_guard<std::mutex> l(mu);
+    hold = false;
+  }
+  cv.notify_all();
+  ASSERT_TRUE(eventually([&] { return received() == 2; }));
+  write(21);
+  ASSERT_TRUE(eventually([&] { return received() == 3; }));
+  rec.close();
+  const auto s = rec.status();
+  EXPECT_EQ(s.topics[0].dropped_reader, 18u) << bag::summary_text(s);   // 2..19
+  EXPECT_EQ(s.topics[0].dropped_queue, 0u);
+  const ReadBack rb = read_back(d.file("gaps.mcap"));
+  const auto m = rb.on("data/fast");
+  ASSERT_EQ(m.size(), 3u);
+  EXPECT_EQ(m[1].data, payload(8, 20));
+  EXPECT_EQ(rb.meta(bag::kMetaDropped)->metadata.at("data/fast"), "reader=18 queue=0");
   w.reset();
 }
 

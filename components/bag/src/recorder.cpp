@@ -200,6 +200,7 @@ struct Recorder::Impl {
     uint64_t last_lost = 0;
     while (!stop.load(std::memory_order_relaxed)) {
       if (!t.reader->wait(std::chrono::milliseconds(100))) continue;
+      if (o.reader_hook) o.reader_hook(t.reader->topic());
       bool any = false;
       while (t.reader->take(s)) {
         any = true;

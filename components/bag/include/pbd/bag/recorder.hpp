@@ -36,6 +36,9 @@ struct DdsRecorderOptions {
   std::string control_topic = "recording/control";
   std::string status_topic = "recording/status";
   double status_period_s = 1.0;                  ///< status at least this often [s] (and on every change)
+  /// Tests: called by each topic's reader thread (with the topic) before it takes from its reader, e.g. to
+  /// hold it so that the reader's history overflows deterministically. Empty in production.
+  std::function<void(const std::string& topic)> reader_hook;
 };
 
 class Recorder {
