@@ -88,3 +88,32 @@ TEST(SimLab, TaughtLearnedAndExecutedFromEveryNewStartWithin1mm) {
   }
   fs::remove_all(out);
 }
+
+// A take the recorder refuses does not hang the lab: the teacher, told by demos/processed that fewer than N
+// demonstrations were accepted, teaches further takes (up to max_takes) and then trains. Here the recorder refuses
+// every take shorter than 2.9 s (the teacher's takes last 2.4-3.4 s: about half). Domain 49, ursim ports + 1560.
+TEST(SimLab, RefusedTakesAreTaughtAgainAndTheLabStillEnds) {
+  const fs::path out = fs::temp_directory_path() / ("pbd_sim_lab_refused_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  pbd::Composition c = pbd::load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab.yaml");
+  c.dds.domain = 49;
+  find(c, "ursim")->params["port_base"] = int64_t{1560};
+  find(c, "bridge")->params["port_base"] = int64_t{1560};
+  find(c, "teacher")->params["demos"] = int64_t{3};
+  find(c, "recorder")->params["min_duration_s"] = 2.9;
+  find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
+  find(c, "trainer")->params["model_dir"] = (out / "models").string();
+  find(c, "runner")->params["report_dir"] = out.string();
+  find(c, "runner")->params["exit_when_done"] = false;
+  find(c, "runner")->params["start_offsets"] = std::vector<double>{0.03, -0.02, 0.02};
+  ASSERT_TRUE(pbd::test::run_lab_until_report(c, out / "report.csv", std::chrono::seconds(240))) << "no report";
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(out / "datasets" / "arc"))
+    if (e.path().extension() == ".csv") ++files;
+  EXPECT_GE(files, 2);
+  EXPECT_LE(files, 3);
+  const auto rows = read_csv(out / "report.csv");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0][4], "1") << rows[0][10];
+  fs::remove_all(out);
+}

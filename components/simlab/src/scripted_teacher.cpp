@@ -3,7 +3,10 @@
 // shape (a curved path from a start to the goal) N times, from varied start points, with human-like variation of
 // speed and a small wobble (all seeded); each take is framed by recorder/control START / STOP. Between takes it
 // guides the arm back to the next start (not recorded). After the last take it lets go, ends freedrive, waits until
-// demos/processed holds its N demonstrations and sends one trainer/request.
+// demos/processed holds its N demonstrations and sends one trainer/request. A take the recorder refused (a gap in
+// the state stream, too short, ...) or a demonstration the preprocessor refused leaves fewer than N: after
+// `processed_wait_s` it teaches another take, up to `max_takes` in all, then trains on what was accepted (at least
+// `min_demos`), as a person would who is told a take did not count.
 //
 // The hand is a closed loop on robot/state: pull = v_desired + gain · (p_desired − p), orientation held at the pose
 // of the first state (ω = orientation_gain · rotvec(R_hold R_tcpᵀ)); everything runs on the process clock (the
@@ -54,6 +57,9 @@ struct ScriptedTeacherParams {
   double rate_hz = 125.0;
   int64_t seed = 7;
   bool train = true;
+  double processed_wait_s = 3.0;
+  int64_t max_takes = 0;     // 0: 2 N
+  int64_t min_demos = 2;
   std::string model_name;
 };
 
@@ -80,6 +86,10 @@ public:
         .param("rate_hz", &Params::rate_hz, "Hz", 10.0, 1000.0, "hand update rate (the robot's state rate)")
         .param("seed", &Params::seed, "1", 0.0, 1e15, "seed of the starts, speed variation and wobble")
         .param("train", &Params::train, "send a trainer/request once demos/processed holds the N demonstrations")
+        .param("processed_wait_s", &Params::processed_wait_s, "s", 0.1, 600.0,
+               "after the last take: how long to wait for demos/processed to hold N before teaching another take")
+        .param("max_takes", &Params::max_takes, "1", 0.0, 1000.0, "most takes in all (0: 2 N); then train on what was accepted")
+        .param("min_demos", &Params::min_demos, "1", 1.0, 100.0, "fewest accepted demonstrations trained on after max_takes")
         .param("model_name", &Params::model_name, "model name of the request (empty: the dataset)")
         .read("state", &ScriptedTeacher::state_in_, "robot/state", pbd::QosSpec::state_stream(), "the arm's state")
         .read("processed", &ScriptedTeacher::processed_in_, "demos/processed", pbd::QosSpec::latched(), "training sets")
@@ -207,10 +217,22 @@ private:
           enter(Phase::WaitProcessed);
         }
         return;
-      case Phase::WaitProcessed:
+      case Phase::WaitProcessed: {
+        const int64_t max_takes = p.max_takes > 0 ? p.max_takes : 2 * p.demos;
+        const bool enough = processed_demos_ >= static_cast<size_t>(p.demos);
+        const bool gave_up = !enough && t > p.processed_wait_s && done_ >= max_takes;
         if (!p.train) {
           enter(Phase::Done);
-        } else if (processed_demos_ >= static_cast<size_t>(p.demos)) {
+        } else if (!enough && t > p.processed_wait_s && !gave_up) {
+          log().warn(std::to_string(processed_demos_) + " of " + std::to_string(p.demos) + " demonstrations accepted after " +
+                     std::to_string(done_) + " takes (a take or a demonstration was refused): teaching another");
+          control(pbd::msg::ROBOT_FREEDRIVE_ON);
+          enter(Phase::Freedrive);
+        } else if (gave_up && processed_demos_ < static_cast<size_t>(p.min_demos)) {
+          log().error("only " + std::to_string(processed_demos_) + " demonstrations accepted after " + std::to_string(done_) +
+                      " takes (max_takes), fewer than min_demos " + std::to_string(p.min_demos) + ": not training");
+          enter(Phase::Done);
+        } else if (enough || gave_up) {
           pbd::msg::TrainRequest r;
           r.schema_version(pbd::TopicTraits<pbd::msg::TrainRequest>::schema_version);
           r.request_id(p.dataset + "-" + std::to_string(static_cast<long long>(p.seed)) + "-" + std::to_string(done_));
@@ -222,6 +244,7 @@ private:
           enter(Phase::Done);
         }
         return;
+      }
       case Phase::Done:
         return;
     }
