@@ -1,7 +1,7 @@
 # pbd::bag — DDS recordings in MCAP (issue 11): the layout shared by the recorder, the player and `pbd bag`
 # (include/pbd/bag/conventions.hpp), on pbd::mcap and pbd::raw's plain types. Needs the framework.
 if(PBD_WITH_FRAMEWORK)
-  add_library(pbd_bag SHARED src/conventions.cpp src/player.cpp)
+  add_library(pbd_bag SHARED src/conventions.cpp src/player.cpp src/player_dds.cpp)
   add_library(pbd::bag ALIAS pbd_bag)
   set_target_properties(pbd_bag PROPERTIES EXPORT_NAME bag OUTPUT_NAME pbd_bag)
   target_include_directories(pbd_bag PUBLIC

@@ -647,6 +647,9 @@ std::unique_ptr<Writer> Domain::writer(const std::string& topic, const std::stri
   wq.ownership_strength().value = static_cast<uint32_t>(std::max(qos.ownership_strength, 0));
   wq.lifespan().duration = duration(qos.lifespan_s);
   wq.data_sharing().off();
+  // Unregistered means unregistered (a replay writes what was recorded): without this, Fast DDS's default
+  // disposes an instance when it is unregistered and readers see NOT_ALIVE_DISPOSED instead.
+  wq.writer_data_lifecycle().autodispose_unregistered_instances = false;
   if (impl_->async_publishing) {
     wq.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
     wq.publish_mode().flow_controller_name = flow_controller_name();

@@ -362,10 +362,10 @@ void Player::emit_next(PlayerSink& sink) {
   }
 }
 
-size_t Player::poll(int64_t now_ns, PlayerSink& sink) {
+size_t Player::poll(int64_t now_ns, PlayerSink& sink, size_t max_events) {
   size_t n = 0;
   try {
-    while (started_ && !paused_ && !done_ && next_due() <= now_ns) {
+    while (n < max_events && started_ && !paused_ && !done_ && next_due() <= now_ns) {
       emit_next(sink);
       ++n;
     }

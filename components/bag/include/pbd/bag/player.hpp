@@ -21,6 +21,7 @@
 #include <pbd/bag/conventions.hpp>
 #include <pbd/raw.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <limits>
@@ -126,9 +127,9 @@ public:
   bool step(int64_t now_ns, PlayerSink& sink);
   /// Caller time at which the next event is due (kNever while paused or when done).
   int64_t next_due() const;
-  /// Emits every event due at or before `now`, in order; returns how many. Reading errors of the file
-  /// (a corrupt chunk) throw mcap::Error naming the offset — the replay is over then (done()).
-  size_t poll(int64_t now_ns, PlayerSink& sink);
+  /// Emits every event due at or before `now` (at most max_events), in order; returns how many. Reading
+  /// errors of the file (a corrupt chunk) throw mcap::Error naming the offset — the replay is over then (done()).
+  size_t poll(int64_t now_ns, PlayerSink& sink, size_t max_events = SIZE_MAX);
   bool done() const { return done_; }
   /// The replay time now (the last tick while paused).
   int64_t replay_time(int64_t now_ns) const;
