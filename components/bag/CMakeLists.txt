@@ -11,3 +11,10 @@ if(PBD_WITH_FRAMEWORK)
   pbd_export(pbd_bag)
   install(DIRECTORY include/pbd/bag DESTINATION include/pbd)
 endif()
+
+# The `mcap_player` component (replays a recording while active), built into pbd::components_builtin.
+if(PBD_WITH_FRAMEWORK)
+  add_library(pbd_mcap_player_component STATIC src/player_component.cpp)
+  target_link_libraries(pbd_mcap_player_component PUBLIC pbd::runtime pbd::bag PRIVATE pbd::warnings)
+  target_link_libraries(pbd_components_builtin INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,pbd_mcap_player_component>")
+endif()

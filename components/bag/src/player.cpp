@@ -62,6 +62,15 @@ void validate(const PlayerOptions& o) {
   }
 }
 
+void add_remap(PlayerOptions& o, const std::string& spec) {
+  const size_t at = spec.find(":=");
+  if (at == std::string::npos || at == 0 || at + 2 >= spec.size()) {
+    throw Error("remap `" + spec + "`: expected FROM:=TO (recorded topic := published topic)");
+  }
+  const std::string from = spec.substr(0, at);
+  if (!o.remap.emplace(from, spec.substr(at + 2)).second) throw Error("remap `" + spec + "`: `" + from + "` is remapped twice");
+}
+
 Player::Player(const std::string& path, PlayerOptions options) : path_(path), opt_(std::move(options)) {
   validate(opt_);
   reader_ = std::make_unique<mcap::Reader>(path_);

@@ -61,6 +61,9 @@ struct PlayerOptions {
 };
 /// Throws Error naming the field, its value and the limit.
 void validate(const PlayerOptions& options);
+/// Adds a remapping "FROM:=TO" (the CLI's --remap, the component's `remap` entries) to `options.remap`;
+/// throws Error naming the text when it is not one.
+void add_remap(PlayerOptions& options, const std::string& spec);
 
 /// A recorded topic that is replayed.
 struct ReplayTopic {
