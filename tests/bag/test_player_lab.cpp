@@ -1,5 +1,5 @@
 // Item 5 of issue 11, deterministic debugging: the simulated lab (config/compositions/sim_lab.yaml, lockstep on the
-// simulator's clock; 3 demonstrations, 2 new starts to keep it short) is recorded by raw readers in this test
+// simulator's clock; its 5 demonstrations, 2 new starts to keep it short) is recorded by raw readers in this test
 // (written per components/bag/README.md), then
 //   1. EXACT: the recorded robot/state, models/ds, task/target, safety/status and executor/control, in the
 //      player's order (pbd::bag::Player on a fake clock), decoded from their CDR into a fresh DsPolicy (the
@@ -35,6 +35,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -181,13 +182,15 @@ struct Collect : PlayerSink {
 
 struct Cmd {
   uint64_t seq = 0;
-  int64_t state_stamp = 0;
+  int64_t stamp = 0;         // the executor's clock when it computed it
+  int64_t state_stamp = 0;   // 0: a step without a new state (robot/state went stale)
   std::array<double, 6> twist{};
   double acceleration = 0, horizon = 0;
 };
 Cmd cmd_of(const pbd::msg::TwistCommand& t) {
   Cmd c;
   c.seq = t.seq();
+  c.stamp = t.stamp_ns();
   c.state_stamp = t.state_stamp_ns();
   c.twist = {t.twist().linear().x(), t.twist().linear().y(), t.twist().linear().z(),
              t.twist().angular().x(), t.twist().angular().y(), t.twist().angular().z()};
@@ -205,7 +208,6 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   c.dds.domain = 6;
   find(c, "ursim")->params["port_base"] = int64_t{1600};
   find(c, "bridge")->params["port_base"] = int64_t{1600};
-  find(c, "teacher")->params["demos"] = int64_t{3};
   find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
   find(c, "trainer")->params["model_dir"] = (out / "models").string();
   find(c, "runner")->params["report_dir"] = out.string();
@@ -304,7 +306,9 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
     const Control& ctl = controls[ci];
     if (ctl.command == pbd::msg::EXECUTOR_SET_SPEED_FACTOR) continue;
     starts += ctl.command == pbd::msg::EXECUTOR_START ? 1 : 0;
-    const int64_t from = all.events[ctl.event].log_time;
+    // from the previous control message on: the recorder may take the status before the control message that
+    // caused it (two readers), but only a START enters CHECKING and only a STOP enters "stopped by request"
+    const int64_t from = ci > 0 ? all.events[controls[ci - 1].event].log_time : INT64_MIN;
     int64_t until = INT64_MAX;
     for (size_t cj = ci + 1; cj < controls.size(); ++cj) {
       if (controls[cj].command != ctl.command) {
@@ -320,6 +324,12 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
       claimed.insert(k);
       control_before_state[ctl.event] = {statuses[k].commands, recorded[next->second].state_stamp};
       (ctl.command == pbd::msg::EXECUTOR_START ? starts_resolved : stops_resolved) += 1;
+      if (std::getenv("PBD_TEST_VERBOSE"))
+        std::printf("control %zu (command %d, log %lld) placed: N %llu before state %lld (status %zu at %lld)\n", ci,
+                    static_cast<int>(ctl.command), static_cast<long long>(all.events[ctl.event].log_time),
+                    static_cast<unsigned long long>(statuses[k].commands),
+                    static_cast<long long>(recorded[next->second].state_stamp), k,
+                    static_cast<long long>(statuses[k].log_time));
       break;
     }
   }
@@ -336,6 +346,28 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   std::vector<std::pair<int64_t, executor::Command>> core;   // the core's commands in order, with their state's stamp
   uint64_t core_commands = 0;
   std::map<size_t, Placement> pending_controls = control_before_state;
+  // The executor's clock: each command carries the time it was computed at (its state's arrival on the executor's
+  // clock), so the core steps at those times. A command with state_stamp 0 was a step without a new state (the
+  // executor's robot/state max_age ran out on its clock: a loaded machine); the core makes it at the same place
+  // (after command seq - 1, before the state of command seq + 1) at its recorded time.
+  std::sort(recorded.begin(), recorded.end(), [](const Cmd& a, const Cmd& b) { return a.seq < b.seq; });
+  std::map<int64_t, std::deque<int64_t>> now_of_state;
+  struct StaleStep {
+    uint64_t commands;
+    int64_t stamp;
+    int64_t now;
+  };
+  std::vector<StaleStep> stale;
+  for (size_t k = 0; k < recorded.size(); ++k) {
+    if (recorded[k].state_stamp != 0) {
+      now_of_state[recorded[k].state_stamp].push_back(recorded[k].stamp);
+    } else {
+      int64_t next = INT64_MIN;
+      for (size_t j = k + 1; j < recorded.size() && next == INT64_MIN; ++j)
+        if (recorded[j].state_stamp != 0) next = recorded[j].state_stamp;
+      stale.push_back({recorded[k].seq - 1, next, recorded[k].stamp});
+    }
+  }
   auto apply_control = [&](const raw::Sample& s) {
     pbd::msg::ExecutorControl m;
     ASSERT_TRUE((decode<pbd::msg::ExecutorControl, pbd::msg::ExecutorControlPubSubType>(s, m)));
@@ -376,16 +408,34 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
                     static_cast<unsigned long long>(last_seq));
       last_seq = s.seq();
       // (the bridge stamps on the process clock: two states may carry the same stamp, the count tells them apart)
-      for (auto it = pending_controls.begin(); it != pending_controls.end();) {
-        if (it->second.stamp == s.stamp_ns() && it->second.commands == core_commands) {
-          apply_control(all.events[it->first].sample);
-          it = pending_controls.erase(it);
-        } else {
-          ++it;
+      for (bool again = true; again;) {
+        again = false;
+        for (auto it = pending_controls.begin(); it != pending_controls.end(); ++it) {
+          if (it->second.stamp == s.stamp_ns() && it->second.commands == core_commands) {
+            apply_control(all.events[it->first].sample);
+            pending_controls.erase(it);
+            again = true;
+            break;
+          }
+        }
+        for (auto it = stale.begin(); !again && it != stale.end(); ++it) {
+          if (it->stamp == s.stamp_ns() && it->commands == core_commands) {
+            in.now_ns = it->now;
+            const executor::Command cmd = policy.step(in, 0.008);
+            if (cmd.publish) {
+              ++core_commands;
+              core.emplace_back(0, cmd);
+            }
+            stale.erase(it);
+            again = true;
+            break;
+          }
         }
       }
+      auto& nows = now_of_state[s.stamp_ns()];
+      const int64_t now = nows.empty() ? e.log_time : nows.front();
       executor::RobotInput& r = in.state;
-      r.stamp_ns = e.log_time;
+      r.stamp_ns = now;
       const auto& tp = s.tcp_pose();
       r.tcp_pose = {tp.position().x(), tp.position().y(), tp.position().z(),
                     tp.rotation().x(), tp.rotation().y(), tp.rotation().z()};
@@ -396,9 +446,13 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
       double dt = last_time > 0 ? s.controller_time_s() - last_time : 0.008;
       if (!(dt > 0) || dt > 0.1) dt = 0.008;
       last_time = s.controller_time_s();
-      in.now_ns = e.log_time;
+      in.now_ns = now;
       const executor::Command cmd = policy.step(in, dt);
       if (cmd.publish) {
+        if (!nows.empty()) nows.pop_front();
+        if (std::getenv("PBD_TEST_VERBOSE") && core_commands < 3)
+          std::printf("core command %llu at state %lld (log %lld)\n", static_cast<unsigned long long>(core_commands + 1),
+                      static_cast<long long>(s.stamp_ns()), static_cast<long long>(e.log_time));
         ++core_commands;
         core.emplace_back(s.stamp_ns(), cmd);
       }
@@ -406,7 +460,6 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   }
   size_t exact = 0, moving = 0;
   EXPECT_TRUE(pending_controls.empty()) << "every placed control message was applied";
-  std::sort(recorded.begin(), recorded.end(), [](const Cmd& a, const Cmd& b) { return a.seq < b.seq; });
   for (size_t i = 0; i < recorded.size(); ++i) ASSERT_EQ(recorded[i].seq, i + 1) << "the recorder lost a command";
   for (const Cmd& r : recorded) {
     ASSERT_LE(r.seq, core.size()) << "recorded command " << r.seq << ": the core made fewer";
@@ -434,8 +487,10 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   }
   EXPECT_EQ(core_commands, recorded.size()) << "the core made as many commands as were recorded";
   EXPECT_GT(moving, 100u) << "the executions moved the arm";
-  std::printf("core: %zu of %zu recorded commands identical bit for bit (%zu moving), %llu core commands\n", exact,
-              recorded.size(), moving, static_cast<unsigned long long>(core_commands));
+  size_t stale_steps = 0;
+  for (const Cmd& r : recorded) stale_steps += r.state_stamp == 0 ? 1 : 0;
+  std::printf("core: %zu of %zu recorded commands identical bit for bit (%zu moving, %zu from stale-state steps), %llu "
+              "core commands\n", exact, recorded.size(), moving, stale_steps, static_cast<unsigned long long>(core_commands));
 
   // ---- 2. THROUGH DDS: replayed into a fresh ds_policy_executor on the replay clock
   std::string params;
@@ -479,13 +534,18 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   drain();
   EXPECT_EQ(replay.error(), "");
   host.shutdown();
-  std::map<uint64_t, Cmd> by_state;   // by seq: the fresh executor counts from 1 as the recorded one did
-  for (const Cmd& r : replayed) by_state[r.seq] = r;
+  // paired by the state they answer (the k-th command for a state stamp with the k-th: two states can share one)
+  std::map<std::pair<int64_t, int>, Cmd> by_state;
+  {
+    std::map<int64_t, int> n;
+    for (const Cmd& r : replayed) by_state[{r.state_stamp, n[r.state_stamp]++}] = r;
+  }
+  std::map<int64_t, int> nrec;
   size_t same = 0, compared = 0, missing = 0;
   double worst = 0;
   for (const Cmd& r : recorded) {
-    auto it = by_state.find(r.seq);
-    if (it == by_state.end() || it->second.state_stamp != r.state_stamp) {
+    auto it = by_state.find({r.state_stamp, nrec[r.state_stamp]++});
+    if (it == by_state.end()) {
       ++missing;
       continue;
     }
