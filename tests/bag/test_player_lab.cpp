@@ -101,7 +101,7 @@ public:
             }
           }
         }
-        std::this_thread::sleep_for(500us);
+        std::this_thread::sleep_for(1ms);
       }
     });
   }
@@ -209,6 +209,10 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   find(c, "ursim")->params["port_base"] = int64_t{1600};
   find(c, "bridge")->params["port_base"] = int64_t{1600};
   find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
+  // a loaded machine can stall the free-running simulator's state stream during teaching (the teach phase is not
+  // in lockstep): take such demonstrations rather than refuse them, so the lab always learns (what is tested here
+  // is the replay of what it did, not the teaching)
+  find(c, "recorder")->params["max_gap_s"] = 0.5;
   find(c, "trainer")->params["model_dir"] = (out / "models").string();
   find(c, "runner")->params["report_dir"] = out.string();
   find(c, "runner")->params["end_launch"] = false;
@@ -223,7 +227,7 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
       const StartReport r = hosts.back()->start();
       ASSERT_TRUE(r.ok) << p.name << ": " << r.str();
     }
-    const auto give_up = std::chrono::steady_clock::now() + 240s;   // hang guard only
+    const auto give_up = std::chrono::steady_clock::now() + 120s;   // hang guard only (the lab takes ~10 s)
     while (!fs::exists(out / "report.csv") && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(50ms);
     std::this_thread::sleep_for(300ms);
     for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();
@@ -546,6 +550,9 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   for (const Cmd& r : recorded) {
     auto it = by_state.find({r.state_stamp, nrec[r.state_stamp]++});
     if (it == by_state.end()) {
+      if (std::getenv("PBD_TEST_VERBOSE"))
+        std::printf("recorded command %llu of %zu (state %lld) has no replayed command\n",
+                    static_cast<unsigned long long>(r.seq), recorded.size(), static_cast<long long>(r.state_stamp));
       ++missing;
       continue;
     }
