@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <memory>
 #include <random>
 #include <unistd.h>
 
@@ -424,6 +426,53 @@ TEST_F(PlayerCore, DamagedFilesAreRefusedNamingFileAndOffset) {
   }
   EXPECT_TRUE(p.done());
   EXPECT_FALSE(s.samples().empty()) << "what came before the damage was replayed";
+}
+
+TEST_F(PlayerCore, RandomlyDamagedFilesNeverCrashTheReplay) {
+  // 300 copies with 1..8 random bytes overwritten (seeded): each either refuses to open or stops with an error naming
+  // the file, or replays to its end — never a crash, a hang or an unbounded allocation.
+  std::ifstream in(path_, std::ios::binary);
+  const std::vector<char> good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::mt19937 rng(2026);
+  const std::string bad = (dir_ / "fuzz.mcap").string();
+  int refused = 0, stopped = 0, played = 0;
+  for (int i = 0; i < 300; ++i) {
+    std::vector<char> b = good;
+    const int n = std::uniform_int_distribution<int>(1, 8)(rng);
+    for (int k = 0; k < n; ++k) {
+      b[std::uniform_int_distribution<size_t>(0, b.size() - 1)(rng)] = static_cast<char>(rng());
+    }
+    std::ofstream(bad, std::ios::binary | std::ios::trunc).write(b.data(), static_cast<std::streamsize>(b.size()));
+    std::unique_ptr<Player> p;
+    try {
+      PlayerOptions o;
+      o.publish_commands = true;
+      o.window_s = 0.02;
+      p = std::make_unique<Player>(bad, o);
+    } catch (const mcap::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("fuzz.mcap"), std::string::npos) << e.what();
+      ++refused;
+      continue;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("fuzz.mcap"), std::string::npos) << e.what();
+      ++refused;
+      continue;
+    }
+    Sink s;
+    try {
+      run(*p, s, 0, 10000);
+      EXPECT_TRUE(p->done()) << "copy " << i << " ended";
+      ++played;
+    } catch (const mcap::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("fuzz.mcap"), std::string::npos) << e.what();
+      ++stopped;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("fuzz.mcap"), std::string::npos) << e.what();
+      ++stopped;
+    }
+  }
+  std::printf("damaged copies: %d refused at open, %d stopped with an error, %d played\n", refused, stopped, played);
+  EXPECT_GT(refused + stopped, 0);
 }
 
 }  // namespace
