@@ -187,6 +187,7 @@ void Replay::run() {
                    [&] { return stop_ || pause_req_ || resume_req_ || steps_ > 0; });
     }
   }
+  if (log_ && !error.empty()) log_("replay stopped: " + error);   // before finished: a waiter sees the line
   {
     std::lock_guard<std::mutex> l(mu_);
     stats_ = p.stats();
@@ -195,9 +196,6 @@ void Replay::run() {
     finished_ = true;
   }
   cv_.notify_all();
-  if (log_) {
-    if (!error.empty()) log_("replay stopped: " + error);
-  }
 }
 
 }  // namespace pbd::bag
