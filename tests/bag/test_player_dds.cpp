@@ -1,10 +1,11 @@
-// pbd::bag::Replay through DDS (DDS domains 1..5): keyed topics replayed as the recorded instances (a raw
+// pbd::bag::Replay through DDS (DDS domains 1..5, 8): keyed topics replayed as the recorded instances (a raw
 // reader sees the recorded key hashes) with their dispose and unregister; writers with the recorded QoS (a
 // reader that requires reliable + transient-local matches and, joining late, gets the latched sample; a
 // best-effort recording does not pretend to be reliable); the replay clock followed by a `clock: topic`
 // process (a sample is handled with the follower's clock at its log_time or later, loop iterations at exact
 // deadlines, one step back at the replay's loop and no burst); command topics not published without the flag;
-// a corrupt chunk ends the replay with the offset.
+// a corrupt chunk ends the replay with the offset; the mcap_player component plays while active, pauses while
+// inactive and resumes where it stopped.
 #include "player_test_util.hpp"
 
 #include "../common/host_test_util.hpp"
@@ -368,6 +369,65 @@ TEST_F(ReplayDds, AClockTopicProcessFollowsTheReplayClockAcrossALoop) {
     }
   }
   EXPECT_EQ(backs, 1);
+}
+
+TEST_F(ReplayDds, TheMcapPlayerComponentPlaysWhileActiveAndPausesWhileInactive) {
+  const std::string path = file("component.mcap");
+  {
+    test::RecordingWriter w(path);
+    const uint16_t ch = w.topic(test::topic_of("example/events", "pbd::msg::ExampleEvent", false, true));
+    const uint16_t cmd = w.topic(test::topic_of("robot/control", "pbd::msg::ExampleEvent", false, true));
+    for (int i = 0; i < 400; ++i) {   // 4 s of samples every 10 ms
+      w.data(ch, kT0 + i * 10 * kMs, event_cdr(static_cast<uint64_t>(i), 0));
+      w.data(cmd, kT0 + i * 10 * kMs, event_cdr(static_cast<uint64_t>(i), 0));
+    }
+    w.close();
+  }
+  const Composition comp = composition(8,
+                                       "  - name: player\n    machine: local\n    components:\n"
+                                       "      - type: mcap_player\n        name: player\n        params: { file: \"" +
+                                           path + "\", clock: none, domain: 8, wait_readers_s: 10 }\n");
+  raw::Domain reader_side(comp, "local", "test-reader");
+  raw::Qos q;
+  q.reliable = true;
+  auto events = reader_side.reader("example/events", "pbd::msg::ExampleEvent", false, q, 1000);
+  auto control = reader_side.reader("robot/control", "pbd::msg::ExampleEvent", false, q, 1000);
+  ProcessHost host(comp, "player", pbd::test::quiet_host_options());
+  ASSERT_TRUE(host.start().ok);
+  std::vector<uint64_t> seqs;
+  auto drain = [&] {
+    raw::Sample s;
+    while (events->take(s)) {
+      pbd::msg::ExampleEvent e;
+      pbd::msg::ExampleEventPubSubType t;
+      eprosima::fastrtps::rtps::SerializedPayload_t pl(static_cast<uint32_t>(s.cdr.size()));
+      std::copy(s.cdr.begin(), s.cdr.end(), pl.data);
+      pl.length = static_cast<uint32_t>(s.cdr.size());
+      if (t.deserialize(&pl, &e)) seqs.push_back(e.seq());
+    }
+  };
+  ASSERT_TRUE(pbd::test::eventually([&] {
+    drain();
+    return seqs.size() >= 20;
+  }, 20s)) << "active: it plays";
+  host.deactivate_all();
+  std::this_thread::sleep_for(200ms);
+  drain();
+  const size_t at_pause = seqs.size();
+  std::this_thread::sleep_for(500ms);   // 50 samples' worth of recorded time
+  drain();
+  EXPECT_LE(seqs.size(), at_pause + 1) << "inactive: paused";
+  ASSERT_TRUE(host.activate_all().ok);
+  ASSERT_TRUE(pbd::test::eventually([&] {
+    drain();
+    return seqs.size() >= at_pause + 20;
+  }, 20s)) << "active again: it resumes";
+  host.shutdown();
+  drain();
+  for (size_t i = 0; i < seqs.size(); ++i) EXPECT_EQ(seqs[i], i) << "in order, none twice, none skipped by the pause";
+  raw::Sample s;
+  EXPECT_FALSE(control->take(s)) << "robot/control is a command topic: not published";
+  EXPECT_EQ(control->matched_writers(), 0);
 }
 
 }  // namespace
