@@ -11,7 +11,10 @@
 // readers (control queued, state inline), so whether a START/STOP took effect before or after the state that
 // arrived with it is a race the recording's log_time order cannot show. The executor's own executor/status, which
 // it publishes when it takes a control message, carries the number of commands it had sent: the core gets each
-// START/STOP right before the state that answered the next command. Through DDS the same race happens again in the
+// START/STOP right before the state that answered the next command. The executor's clock is not the recorder's:
+// each recorded command carries the executor's time, at which the core steps; steps without a new state (stale,
+// state_stamp 0) are made where they happened; states the executor dropped while busy (a recorded state between two
+// consecutive commands while it publishes) are skipped. Through DDS the same race happens again in the
 // fresh executor (nothing can order two readers), so a start can take effect one state earlier or later: then the
 // commands of that execution are those of a trajectory one control period shifted. DDS domains 6 (the lab) and 7
 // (the replay); ursim port_base 1600.
@@ -347,6 +350,7 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   executor::StepInput in;
   double last_time = 0;
   uint64_t last_seq = 0;
+  size_t not_taken = 0;   // recorded states the original executor did not take
   std::vector<std::pair<int64_t, executor::Command>> core;   // the core's commands in order, with their state's stamp
   uint64_t core_commands = 0;
   std::map<size_t, Placement> pending_controls = control_before_state;
@@ -436,6 +440,16 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
           }
         }
       }
+      // While it publishes (checking, running, converged) the executor answers every state it takes: a state between
+      // two recorded commands was not taken (its best-effort inline input keeps one pending state and drops the
+      // older while a step runs — the pre-execution check's steps on a loaded machine). The core skips it too.
+      const executor::State ps = policy.state();
+      if ((ps == executor::State::Checking || ps == executor::State::Running || ps == executor::State::Converged) &&
+          core_commands < recorded.size() && recorded[core_commands].state_stamp != s.stamp_ns() &&
+          recorded[core_commands].state_stamp != 0) {
+        ++not_taken;
+        continue;
+      }
       auto& nows = now_of_state[s.stamp_ns()];
       const int64_t now = nows.empty() ? e.log_time : nows.front();
       executor::RobotInput& r = in.state;
@@ -493,8 +507,9 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   EXPECT_GT(moving, 100u) << "the executions moved the arm";
   size_t stale_steps = 0;
   for (const Cmd& r : recorded) stale_steps += r.state_stamp == 0 ? 1 : 0;
-  std::printf("core: %zu of %zu recorded commands identical bit for bit (%zu moving, %zu from stale-state steps), %llu "
-              "core commands\n", exact, recorded.size(), moving, stale_steps, static_cast<unsigned long long>(core_commands));
+  std::printf("core: %zu of %zu recorded commands identical bit for bit (%zu moving, %zu from stale-state steps, %zu "
+              "recorded states the executor had dropped), %llu core commands\n", exact, recorded.size(), moving, stale_steps,
+              not_taken, static_cast<unsigned long long>(core_commands));
 
   // ---- 2. THROUGH DDS: replayed into a fresh ds_policy_executor on the replay clock
   std::string params;
