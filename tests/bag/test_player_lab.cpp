@@ -577,7 +577,7 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
     same += d == 0 ? 1 : 0;
     worst = std::max(worst, d);
   }
-  const double a_dt = ro.player.rate * 0 + std::get<double>(ex->params.at("max_linear_acceleration")) * 0.008;
+  const double a_dt = std::get<double>(ex->params.at("max_linear_acceleration")) * 0.008;
   std::printf("DDS replay in %.1f s: %zu commands, %zu of %zu recorded compared (%zu without a replayed one for the same state), %zu "
               "identical, worst difference %.6f m/s (one period's acceleration a*dt = %.6f m/s)\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_replay).count(), replayed.size(),
