@@ -2,7 +2,7 @@
 # participant. bag_recorder_tests: the recorder on DDS (domains 11–14). bag_cli_tests: `pbd record` and `pbd bag`
 # end to end, Foxglove's omgidl decoder and @mcap/core on the files (domains 15–16; npm packages from the
 # fixture mcap_npm_install of tests/mcap). The player's tests join this folder.
-pbd_add_gtest(bag_tests SOURCES test_conventions.cpp test_recorder_core.cpp test_sim_lab_record.cpp LIBS pbd::bag LABELS bag)
+pbd_add_gtest(bag_tests SOURCES test_conventions.cpp test_recorder_core.cpp test_sim_lab_record.cpp LIBS pbd::bag pbd::components_builtin LABELS bag)
 target_compile_definitions(bag_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 pbd_add_gtest(bag_recorder_tests SOURCES test_recorder_dds.cpp LIBS pbd::bag LABELS bag PROPERTIES TIMEOUT 120)
 pbd_add_gtest(bag_cli_tests SOURCES test_bag_cli.cpp LIBS pbd::bag pbd::idl_introspect LABELS bag

@@ -108,10 +108,14 @@ public:
       }
     });
   }
+  ~TestRecorder() {   // a failed assertion leaves the scope early: stop the thread, never std::terminate
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
   /// Stops, closes the file; the samples recorded per topic.
   std::map<std::string, uint64_t> close() {
     stop_ = true;
-    thread_.join();
+    if (thread_.joinable()) thread_.join();
     std::lock_guard<std::mutex> l(mu_);
     topics_.clear();
     w_->close();
@@ -218,7 +222,7 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   find(c, "recorder")->params["max_gap_s"] = 0.5;
   find(c, "trainer")->params["model_dir"] = (out / "models").string();
   find(c, "runner")->params["report_dir"] = out.string();
-  find(c, "runner")->params["end_launch"] = false;
+  find(c, "runner")->params["exit_when_done"] = false;
   find(c, "runner")->params["start_offsets"] = std::vector<double>{0.05, -0.04, 0.0, -0.04, 0.05, 0.03};
   const auto t_lab = std::chrono::steady_clock::now();
   std::map<std::string, uint64_t> counts;

@@ -50,8 +50,8 @@ void expect_every_start_converged(const std::string& csv, const std::string& log
   const auto rows = read_csv(csv);
   ASSERT_GE(rows.size(), 3u) << logs;
   for (const auto& r : rows) {
-    ASSERT_EQ(r.size(), 10u) << "report row of " << r.size() << " columns";
-    EXPECT_EQ(r[4], "1") << "start " << r[0] << ": " << r[9];
+    ASSERT_EQ(r.size(), 11u) << "report row of " << r.size() << " columns";
+    EXPECT_EQ(r[4], "1") << "start " << r[0] << ": " << r[10];
     EXPECT_LE(std::stod(r[6]), 0.005) << "start " << r[0] << " final error";
   }
 }
