@@ -41,17 +41,18 @@ public:
     w_.add_message(ch, seq, static_cast<uint64_t>(log_time), static_cast<uint64_t>(publish_time ? publish_time : log_time),
                    cdr.data(), cdr.size());
   }
-  /// A keyed topic's sample: the instance record (kind, key) then, for data, the bytes.
+  /// A keyed topic's sample: the instance record (kind, key) then, for data, the bytes (publish_time 0: log_time).
   void keyed(uint16_t ch, int64_t log_time, raw::Sample::Kind kind, const raw::KeyHash& key,
-             const std::vector<uint8_t>& cdr = {}) {
+             const std::vector<uint8_t>& cdr = {}, int64_t publish_time = 0) {
     const uint32_t seq = ++seq_[ch];
+    const uint64_t pt = static_cast<uint64_t>(publish_time ? publish_time : log_time);
     InstanceRecord r;
     r.kind = kind;
     r.key = key;
     const auto rec = encode_instance(r);
-    w_.add_message(instance_.at(ch), seq, static_cast<uint64_t>(log_time), static_cast<uint64_t>(log_time), rec.data(), rec.size());
+    w_.add_message(instance_.at(ch), seq, static_cast<uint64_t>(log_time), pt, rec.data(), rec.size());
     if (kind == raw::Sample::Kind::Data) {
-      w_.add_message(ch, seq, static_cast<uint64_t>(log_time), static_cast<uint64_t>(log_time), cdr.data(), cdr.size());
+      w_.add_message(ch, seq, static_cast<uint64_t>(log_time), pt, cdr.data(), cdr.size());
     }
   }
   void close() { w_.close(); }

@@ -1,11 +1,14 @@
-// `pbd record` and `pbd bag` end to end (domains 15–17), running the built `pbd`: a recording stopped with
+// `pbd record`, `pbd bag` and `pbd replay` end to end (domains 15–17, 20, 23), running the built `pbd`: a recording stopped with
 // Ctrl-C (SIGINT) is complete, `pbd bag info / cat / export` show it, Foxglove's omgidl decoder
 // (@foxglove/omgidl-parser + -serialization, npm fixture mcap_npm_install) decodes every contract-type
 // message, @mcap/core accepts it; a `pbd record` killed with SIGKILL leaves a file readable up to its last
 // chunk and `pbd bag recover` makes it complete (accepted by @mcap/core); a file whose schema is an older
 // version of a type than this build's is decoded by `pbd bag cat` with its own schema; the mcap_recorder
-// component in a composition run by `pbd launch`.
+// component in a composition run by `pbd launch`; `pbd replay` with a rate factor, a topic filter and a remap
+// delivers the recorded bytes, instances (key hashes) and publish times to raw readers, withholds command
+// topics unless --publish-commands, and exits 1 naming the file and the offset of a corrupt chunk.
 #include "bag_test_util.hpp"
+#include "player_test_util.hpp"
 
 #include <pbd/idl/idl_text.hpp>
 #include <pbd/idl/introspect.hpp>
@@ -361,6 +364,157 @@ TEST(BagCli, McapRecorderComponentRecordsWhileActive) {
   EXPECT_NE(writers.find("participant_name=pbd/bag_component_test/producer"), std::string::npos) << writers;
   EXPECT_NE(writers.find("machine=local"), std::string::npos) << writers;
   EXPECT_NE(writers.find("topic=example/samples"), std::string::npos) << writers;
+}
+
+constexpr int64_t kT0 = 1'750'000'000'000'000'000;
+constexpr int64_t kMs = 1'000'000;
+
+std::vector<uint8_t> event_cdr(uint64_t seq) {
+  pbd::msg::ExampleEvent e;
+  e.schema_version(TopicTraits<pbd::msg::ExampleEvent>::schema_version);
+  e.seq(seq);
+  e.text("replayed " + std::to_string(seq));
+  return to_raw(e).cdr;
+}
+
+std::vector<raw::Sample> take_all(raw::Reader& r) {
+  std::vector<raw::Sample> v;
+  raw::Sample s;
+  while (r.take(s)) v.push_back(s);
+  return v;
+}
+
+TEST(BagCli, ReplayWithRateTopicsAndRemapDeliversTheRecordingAndWithholdsCommands) {
+  // A recording (domain 20) of 40 samples per topic every 50 ms (1.95 s): robot/state keyed (two robots,
+  // their real key hashes), example/events, robot/cmd_twist (a command topic) and acme/other; publish_time =
+  // log_time - 1 ms.
+  TempDir d("replay");
+  const std::string file = d.file("run.mcap");
+  constexpr int kN = 40;
+  std::vector<raw::Sample> states;
+  {
+    bag::test::RecordingWriter w(file);
+    const uint16_t st = w.topic(bag::test::topic_of("robot/state", "pbd::msg::RobotState", true, true));
+    const uint16_t ev = w.topic(bag::test::topic_of("example/events", "pbd::msg::ExampleEvent", false, true));
+    const uint16_t cmd = w.topic(bag::test::topic_of("robot/cmd_twist", "pbd::msg::ExampleEvent", false, true));
+    const uint16_t other = w.topic(bag::test::topic_of("acme/other", "acme::Other", false, true));
+    for (int i = 0; i < kN; ++i) {
+      const int64_t t = kT0 + i * 50 * kMs;
+      pbd::msg::RobotState s = state(static_cast<uint64_t>(i));
+      s.robot_id(i % 2 ? "ur10b" : "ur10");
+      states.push_back(to_raw(s));
+      ASSERT_TRUE(states.back().has_key);
+      w.keyed(st, t, raw::Sample::Kind::Data, states.back().key, states.back().cdr, t - kMs);
+      w.data(ev, t, event_cdr(static_cast<uint64_t>(i)), t - kMs);
+      w.data(cmd, t, event_cdr(static_cast<uint64_t>(100 + i)), t - kMs);
+      w.data(other, t, payload(8, static_cast<uint8_t>(i)), t - kMs);
+    }
+    w.close();
+  }
+  auto reader_side = std::make_shared<raw::Domain>(domain_composition(20), "localhost", "replay-readers", false);
+  raw::Qos q;
+  q.reliable = true;
+  auto st = reader_side->reader("robot/state", "pbd::msg::RobotState", true, q, 1000);
+  auto remapped = reader_side->reader("replayed/events", "pbd::msg::ExampleEvent", false, q, 1000);
+  auto original = reader_side->reader("example/events", "pbd::msg::ExampleEvent", false, q, 1000);
+  auto cmd = reader_side->reader("robot/cmd_twist", "pbd::msg::ExampleEvent", false, q, 1000);
+  auto other = reader_side->reader("acme/other", "acme::Other", false, q, 1000);
+
+  auto [rc, out] = sh(std::string(PBD_CLI) + " replay " + file +
+                      " --domain 20 --rate 4 --no-clock --wait-readers 15 --topics robot/state,example/events,robot/cmd_twist"
+                      " --remap example/events:=replayed/events");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("2 topics, 1.95 s at rate 4"), std::string::npos) << out;
+  EXPECT_NE(out.find("example/events -> replayed/events"), std::string::npos) << out;
+  EXPECT_NE(out.find("not replayed: `robot/cmd_twist`: command topic"), std::string::npos) << out;
+  EXPECT_NE(out.find(std::to_string(2 * kN) + " samples"), std::string::npos) << out;
+
+  std::vector<raw::Sample> got_st, got_ev;
+  ASSERT_TRUE(eventually([&] {
+    for (auto& s : take_all(*st)) got_st.push_back(s);
+    for (auto& s : take_all(*remapped)) got_ev.push_back(s);
+    return got_st.size() >= kN && got_ev.size() >= kN;
+  }, 10s)) << got_st.size() << " robot/state, " << got_ev.size() << " replayed/events\n" << out;
+  std::this_thread::sleep_for(200ms);
+  for (auto& s : take_all(*st)) got_st.push_back(s);
+  for (auto& s : take_all(*remapped)) got_ev.push_back(s);
+  ASSERT_EQ(got_st.size(), static_cast<size_t>(kN));
+  ASSERT_EQ(got_ev.size(), static_cast<size_t>(kN));
+  // robot/state: the recorded instances (a reader takes by instance: match each sample by its bytes)
+  std::set<raw::KeyHash> keys;
+  for (const auto& s : got_st) {
+    ASSERT_TRUE(s.has_key);
+    keys.insert(s.key);
+    int i = -1;
+    for (int k = 0; k < kN; ++k) {
+      if (states[k].cdr == s.cdr) i = k;
+    }
+    ASSERT_GE(i, 0) << "bytes as recorded";
+    EXPECT_EQ(s.key, states[i].key) << "the recorded key hash, sample " << i;
+    EXPECT_EQ(s.source_time_ns, kT0 + i * 50 * kMs - kMs) << "the recorded publish_time, sample " << i;
+  }
+  EXPECT_EQ(keys.size(), 2u);
+  // replayed/events: in order, as recorded; spread over the recording's span / 4 (rate 4), well under 1.95 s
+  for (int i = 0; i < kN; ++i) {
+    EXPECT_EQ(got_ev[i].cdr, event_cdr(static_cast<uint64_t>(i))) << i;
+    EXPECT_EQ(got_ev[i].source_time_ns, kT0 + i * 50 * kMs - kMs) << i;
+  }
+  const double span_s = static_cast<double>(got_ev.back().reception_time_ns - got_ev.front().reception_time_ns) * 1e-9;
+  EXPECT_GE(span_s, 1.95 / 4 * 0.9) << "rate 4: samples are not sent before they are due";
+  EXPECT_LT(span_s, 1.95 * 0.9) << "rate 4: faster than the recording";
+  EXPECT_TRUE(take_all(*original).empty()) << "remapped: nothing under the recorded name";
+  EXPECT_TRUE(take_all(*other).empty()) << "not in --topics";
+  EXPECT_TRUE(take_all(*cmd).empty()) << "a command topic without --publish-commands";
+
+  // with --publish-commands the command topic is replayed, as recorded
+  auto [rc2, out2] = sh(std::string(PBD_CLI) + " replay " + file +
+                        " --domain 20 --rate 20 --no-clock --wait-readers 15 --topics robot/cmd_twist --publish-commands --quiet");
+  ASSERT_EQ(rc2, 0) << out2;
+  std::vector<raw::Sample> got_cmd;
+  ASSERT_TRUE(eventually([&] {
+    for (auto& s : take_all(*cmd)) got_cmd.push_back(s);
+    return got_cmd.size() >= kN;
+  }, 10s)) << got_cmd.size();
+  for (int i = 0; i < kN; ++i) EXPECT_EQ(got_cmd[i].cdr, event_cdr(static_cast<uint64_t>(100 + i))) << i;
+  EXPECT_TRUE(take_all(*st).empty()) << "only --topics";
+}
+
+TEST(BagCli, ReplayOfADamagedFileExitsOneNamingTheFileAndOffset) {
+  // Domain 23. A chunk corrupted in the middle: exit 1, the error names the file and the chunk's offset. A file
+  // cut short (no summary): exit 1 pointing at `pbd bag recover`.
+  TempDir d("replay_bad");
+  const std::string file = d.file("corrupt.mcap");
+  {
+    mcap::WriterOptions wo = bag::test::RecordingWriter::default_options();
+    wo.chunk_size = 256;
+    bag::test::RecordingWriter w(file, wo);
+    const uint16_t ch = w.topic(bag::test::topic_of("test/x", "test::X"));
+    for (int i = 0; i < 200; ++i) w.data(ch, kT0 + i * kMs, bag::test::payload(static_cast<uint32_t>(i), 32));
+    w.close();
+  }
+  const std::string whole = slurp(file);
+  uint64_t chunk = 0;
+  {
+    mcap::Reader r(file);
+    const auto& ci = r.summary().chunk_indexes.at(r.summary().chunk_indexes.size() / 2);
+    chunk = ci.chunk_start_offset;
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(ci.chunk_start_offset + ci.chunk_length - 10));
+    f.put('\x7f');
+  }
+  auto [rc, out] = sh(std::string(PBD_CLI) + " replay " + file + " --domain 23 --rate 50 --no-clock");
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find(file), std::string::npos) << out;
+  EXPECT_NE(out.find(std::to_string(chunk)), std::string::npos) << "the corrupt chunk's offset\n" << out;
+
+  const std::string cut = d.file("cut.mcap");
+  std::ofstream(cut, std::ios::binary) << whole.substr(0, whole.size() / 2);
+  auto [rc_c, out_c] = sh(std::string(PBD_CLI) + " replay " + cut + " --domain 23 --no-clock");
+  EXPECT_EQ(rc_c, 1) << out_c;
+  EXPECT_NE(out_c.find("pbd bag recover " + cut), std::string::npos) << out_c;
+  auto [rc_u, out_u] = sh(std::string(PBD_CLI) + " replay " + file + " --domain 23 --rate 0");
+  EXPECT_NE(rc_u, 0) << out_u;
+  EXPECT_NE(out_u.find("--rate"), std::string::npos) << out_u;
 }
 
 }  // namespace
