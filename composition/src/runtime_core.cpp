@@ -1606,4 +1606,12 @@ std::shared_ptr<Domain> process_domain(Context& ctx) {
   return d;
 }
 
+std::shared_ptr<Domain> own_domain(Context& ctx, const std::string& participant_name, bool introspection) {
+  auto* core = dynamic_cast<detail::ComponentCore*>(&ctx);
+  if (!core || !core->composition()) {
+    throw ConfigError("raw::own_domain(): component `" + ctx.name() + "` is not hosted by a process with a participant (yet)");
+  }
+  return std::make_shared<Domain>(*core->composition(), core->machine(), participant_name, introspection);
+}
+
 }  // namespace pbd::raw

@@ -186,6 +186,13 @@ public:
   /// Set by the host once its participant exists (make_clock_publisher needs it).
   void set_participant(eprosima::fastdds::dds::DomainParticipant* p) { participant_ = p; }
   eprosima::fastdds::dds::DomainParticipant* participant() const { return participant_; }
+  /// Set by the host with its participant: the composition and machine it joined with (raw::own_domain).
+  void set_dds_target(const Composition* composition, const std::string& machine) {
+    composition_ = composition;
+    machine_ = machine;
+  }
+  const Composition* composition() const { return composition_; }
+  const std::string& machine() const { return machine_; }
   // Logger
   void log(Level level, const std::string& message) override;
 
@@ -251,6 +258,8 @@ private:
   const ComponentSpec& spec_;
   ComponentInstance instance_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  const Composition* composition_ = nullptr;   // the host's (outlives the component)
+  std::string machine_;
   std::string process_;
   const Clock& clock_;
   LogSink sink_;

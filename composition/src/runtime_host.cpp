@@ -699,6 +699,7 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
         }
       }
       core->set_participant(d.participant);
+      core->set_dds_target(&d.composition, d.machine);
       core->set_exit_handler([impl = impl_.get()](int code, const std::string& why) { impl->exit_request(code, why); });
       detail::ComponentCore& bound = *core;
       d.cores.push_back(std::move(core));   // owned by the host before its readers exist: a failure below is

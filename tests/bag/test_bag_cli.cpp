@@ -1,10 +1,11 @@
-// `pbd record`, `pbd bag` and `pbd replay` end to end (domains 15–17, 20, 23), running the built `pbd`: a recording stopped with
+// `pbd record`, `pbd bag` and `pbd replay` end to end (domains 15–17, 20, 23, 24), running the built `pbd`: a recording stopped with
 // Ctrl-C (SIGINT) is complete, `pbd bag info / cat / export` show it, Foxglove's omgidl decoder
 // (@foxglove/omgidl-parser + -serialization, npm fixture mcap_npm_install) decodes every contract-type
 // message, @mcap/core accepts it; a `pbd record` killed with SIGKILL leaves a file readable up to its last
 // chunk and `pbd bag recover` makes it complete (accepted by @mcap/core); a file whose schema is an older
 // version of a type than this build's is decoded by `pbd bag cat` with its own schema; the mcap_recorder
-// component in a composition run by `pbd launch`; `pbd replay` with a rate factor, a topic filter and a remap
+// component in a composition run by `pbd launch`, also sharing its process (its own participant: its own
+// process's topics and system/heartbeat are recorded); `pbd replay` with a rate factor, a topic filter and a remap
 // delivers the recorded bytes, instances (key hashes) and publish times to raw readers, withholds command
 // topics unless --publish-commands, and exits 1 naming the file and the offset of a corrupt chunk.
 #include "bag_test_util.hpp"
@@ -16,6 +17,8 @@
 #include <pbd/msg/ExamplePubSubTypes.h>
 #include <pbd/msg/Robot.h>
 #include <pbd/msg/RobotPubSubTypes.h>
+#include <pbd/msg/System.h>
+#include <pbd/msg/SystemPubSubTypes.h>
 #include <pbd/topic_traits.hpp>
 
 #include <fastdds/rtps/common/SerializedPayload.h>
@@ -364,6 +367,57 @@ TEST(BagCli, McapRecorderComponentRecordsWhileActive) {
   EXPECT_NE(writers.find("participant_name=pbd/bag_component_test/producer"), std::string::npos) << writers;
   EXPECT_NE(writers.find("machine=local"), std::string::npos) << writers;
   EXPECT_NE(writers.find("topic=example/samples"), std::string::npos) << writers;
+}
+
+TEST(BagCli, McapRecorderRecordsHeartbeatsAndTopicsOfItsOwnProcess) {
+  // Domain 24: the mcap_recorder shares its process with an example_source (remapped to example/near); another
+  // process runs one on example/samples. On a participant of its own the recorder records both, and
+  // system/heartbeat of both processes (its own registers ComponentHeartbeat compiled).
+  TempDir d("component_hb");
+  const std::string file = d.file("hb.mcap");
+  const std::string yaml = d.file("rec_hb.yaml");
+  std::ofstream(yaml) << "name: bag_heartbeat_test\n"
+                         "dds: { domain: 24, discovery: multicast, lease_announcement_s: 0.5 }\n"
+                         "machines:\n  local: { address: 127.0.0.1 }\n"
+                         "processes:\n"
+                         "  - name: recording\n    machine: local\n    restart: never\n    components:\n"
+                         "      - { type: mcap_recorder, name: rec, params: { output: '" << file << "', compression: zstd } }\n"
+                         "      - { type: example_source, name: near, remap: { out: example/near }, params: { rate_hz: 50, payload_bytes: 16 } }\n"
+                         "  - name: producer\n    machine: local\n    restart: never\n    components:\n"
+                         "      - { type: example_source, name: source, params: { rate_hz: 50, payload_bytes: 64 } }\n";
+  auto [rc, out] = sh(std::string(PBD_CLI) + " launch " + yaml + " --duration 4");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_EQ(out.find("cannot"), std::string::npos) << out;
+  const ReadBack rb = read_back(file);
+  ASSERT_TRUE(rb.summary) << out;
+  EXPECT_GE(rb.on("example/samples").size(), 50u) << out;
+  EXPECT_GE(rb.on("example/near").size(), 50u) << "its own process's topic\n" << out;
+  EXPECT_EQ(rb.channel("recording/status"), nullptr) << "its own ports are not recorded";
+  const auto* hb = rb.channel("system/heartbeat");
+  ASSERT_NE(hb, nullptr) << out;
+  EXPECT_EQ(rb.schemas.at(hb->schema_id).name, "pbd::msg::ComponentHeartbeat");
+  std::set<std::string> seen;   // process/component of every heartbeat, decoded with the compiled type
+  for (const auto& m : rb.on("system/heartbeat")) {
+    pbd::msg::ComponentHeartbeat h;
+    pbd::msg::ComponentHeartbeatPubSubType t;
+    eprosima::fastrtps::rtps::SerializedPayload_t pl(static_cast<uint32_t>(m.data.size()));
+    std::copy(m.data.begin(), m.data.end(), pl.data);
+    pl.length = static_cast<uint32_t>(m.data.size());
+    ASSERT_TRUE(t.deserialize(&pl, &h)) << "heartbeat " << m.sequence;
+    EXPECT_EQ(h.composition(), "bag_heartbeat_test");
+    seen.insert(h.process() + "/" + h.name());
+  }
+  EXPECT_EQ(seen, (std::set<std::string>{"recording/rec", "recording/near", "producer/source"}));
+  std::string writers;   // a fresh participant learns every writer's participant name (none discovered earlier)
+  for (const auto& md : rb.metadata) {
+    if (md.name != bag::kMetaWriter) continue;
+    for (const auto& [k, v] : md.metadata) writers += k + "=" + v + " ";
+    writers += "\n";
+  }
+  EXPECT_NE(writers.find("participant_name=pbd/bag_heartbeat_test/recording"), std::string::npos) << writers;
+  EXPECT_NE(writers.find("participant_name=pbd/bag_heartbeat_test/producer"), std::string::npos) << writers;
+  ASSERT_NE(rb.meta(bag::kMetaDropped), nullptr);
+  EXPECT_EQ(rb.meta(bag::kMetaDropped)->metadata.at("example/near"), "reader=0 queue=0");
 }
 
 constexpr int64_t kT0 = 1'750'000'000'000'000'000;

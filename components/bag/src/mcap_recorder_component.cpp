@@ -2,8 +2,9 @@
 // the other processes of the domain (discovered at run time, raw CDR) to MCAP while it is active: activation
 // opens a file (the first is `output`, later activations the next numbered file), deactivation closes it.
 // recording/control (RecordingControl) starts / pauses / stops / snapshots / splits; recording/status
-// (RecordingStatus) on every change and every status_period_s. Put it in a process of its own: raw
-// readers do not see the topics of their own participant (see pbd::raw::process_domain).
+// (RecordingStatus) on every change and every status_period_s. It records on a DDS participant of its own
+// (pbd::raw::own_domain, the process's domain and discovery settings), so it can share a process with other
+// components and records its own process's topics too, system/heartbeat included.
 #include <pbd/bag/recorder.hpp>
 #include <pbd/component.hpp>
 #include <pbd/msg/Recording.h>
@@ -91,11 +92,14 @@ public:
     o.selection.topics = p.topics;
     o.selection.include = p.include;
     o.selection.exclude = p.exclude;
-    // The control and status topics are this component's ports (compiled types on this participant).
+    // The control and status topics are this component's ports: not recorded.
     o.selection.exclude_topics = {control_in_.topic(), status_out_.topic()};
     o.control = false;
     name_ = ctx().name();
-    recorder_ = std::make_unique<Recorder>(pbd::raw::process_domain(ctx()), o);   // throws naming a bad regex / existing file
+    // A participant of its own (not the process's): it sees the topics of its own process too and can register
+    // raw the type names its process registered compiled (system/heartbeat, ...).
+    recorder_ = std::make_unique<Recorder>(pbd::raw::own_domain(ctx(), "mcap_recorder/" + ctx().process() + "/" + ctx().name()),
+                                           o);   // throws naming a bad regex / existing file
     host_ = o.core.host;
     recorder_->on_change([this] { ctx().post([this] { publish(); }); });
     control_in_.on_sample([this](const pbd::msg::RecordingControl& m, const pbd::SampleInfo&) {

@@ -202,8 +202,16 @@ private:
 /// components): one Domain per process participant, shared by its components and created on first use;
 /// the component drops its pointer in on_cleanup / on_shutdown at the latest. Raw endpoints cannot use a
 /// type name that a component of the same process registered compiled, and the topics of the process's own
-/// participant are not discovered: a recorder runs in a process of its own. Throws ConfigError when the
+/// participant are not discovered (a recorder uses own_domain). Throws ConfigError when the
 /// context is not the runtime's or its process has no participant yet.
 std::shared_ptr<Domain> process_domain(Context& ctx);
+
+/// A participant of its own for the component of `ctx` (a recorder), named `participant_name`, joining the
+/// domain as its process does (the composition's discovery mode, transports and QoS, the process's machine).
+/// Unlike process_domain it discovers the topics of its own process and may register any type name raw,
+/// also one its process registered compiled (`system/heartbeat`); and it learns every participant's name and
+/// host from their first announcement. The component owns it (destroy its endpoints first; release it in
+/// on_cleanup / on_shutdown at the latest). Throws ConfigError (no host, Fast DDS refused).
+std::shared_ptr<Domain> own_domain(Context& ctx, const std::string& participant_name, bool introspection = false);
 
 }  // namespace pbd::raw
