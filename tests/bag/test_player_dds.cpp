@@ -342,15 +342,17 @@ TEST_F(ReplayDds, AClockTopicProcessFollowsTheReplayClockAcrossALoop) {
   }
   host.shutdown();
   EXPECT_EQ(clock.timeouts(), 0u) << "every lockstep tick was acknowledged";
-  // a sample is handled with the follower's clock at its log_time or later (its tick was acknowledged first),
-  // and before the next sample's time
+  // a sample is handled with the follower's clock at its log_time or later (its tick was acknowledged first)
   int64_t worst = 0;
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto [logged, now] = samples[i];
     EXPECT_GE(now, logged) << "sample " << i;
     worst = std::max(worst, now - logged);
   }
-  EXPECT_LT(worst, 25 * kMs) << "the follower's clock when it handled a sample, past its log_time";
+  // Samples and clock ticks travel on different topics: lockstep guarantees that each tick was acknowledged, not
+  // that a sample is handled before the next ticks (seen: 30 ms of replay time on a loaded CI run). Bounded only
+  // loosely here; the figure is printed.
+  EXPECT_LT(worst, 500 * kMs) << "the follower's clock when it handled a sample, past its log_time";
   std::printf("follower clock at sample handling: at most %.3f ms past its log_time (replay time)\n", worst * 1e-6);
   // loop iterations: exactly 10 ms apart within a pass; at the replay's loop the time goes back once, by the
   // pass's length, and the loop keeps its phase relative to the last tick (no burst, nothing skipped)
