@@ -1,15 +1,22 @@
-// Helpers of the pbd::bag recorder tests: read a recording back, make samples, temporary folders.
+// Helpers of the pbd::bag recorder tests: read a recording back, make samples (raw, or the bytes of compiled
+// ones), temporary folders; waiting and small compositions come from tests/common/host_test_util.hpp.
 #pragma once
+
+#include "../common/host_test_util.hpp"
 
 #include <pbd/bag/conventions.hpp>
 #include <pbd/mcap/mcap.hpp>
 #include <pbd/raw.hpp>
+#include <pbd/topic_traits.hpp>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -114,14 +121,32 @@ inline raw::Sample sample(size_t n, uint8_t seed, int64_t t_ns) {
   return s;
 }
 
-template <class Pred>
-bool eventually(Pred p, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!p()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+/// Bytes and key hash of a compiled sample, as its Fast DDS writer would send them.
+template <class T>
+raw::Sample to_raw(const T& msg) {
+  typename TopicTraits<T>::PubSubType ps;
+  raw::Sample s;
+  auto* m = const_cast<T*>(&msg);
+  eprosima::fastrtps::rtps::SerializedPayload_t pl(ps.getSerializedSizeProvider(m)());
+  EXPECT_TRUE(ps.serialize(m, &pl));
+  s.cdr.assign(pl.data, pl.data + pl.length);
+  if (TopicTraits<T>::keyed) {
+    eprosima::fastrtps::rtps::InstanceHandle_t h;
+    EXPECT_TRUE(ps.getKey(m, &h, false));
+    s.has_key = true;
+    std::memcpy(s.key.data(), h.value, 16);
   }
-  return true;
+  return s;
+}
+
+/// A compiled sample from its serialized bytes (false when they do not deserialize).
+template <class T>
+bool from_bytes(const std::vector<uint8_t>& b, T& out) {
+  typename TopicTraits<T>::PubSubType ps;
+  eprosima::fastrtps::rtps::SerializedPayload_t pl(static_cast<uint32_t>(b.size()));
+  std::memcpy(pl.data, b.data(), b.size());
+  pl.length = static_cast<uint32_t>(b.size());
+  return ps.deserialize(&pl, &out);
 }
 
 }  // namespace pbd::test

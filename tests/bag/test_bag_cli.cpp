@@ -36,33 +36,8 @@ namespace {
 
 using namespace std::chrono_literals;
 
-Composition domain_composition(int domain) {
-  Composition c;
-  c.name = "bag-cli-test";
-  c.dds.domain = domain;
-  MachineSpec m;
-  m.name = "localhost";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
-  return c;
-}
+Composition domain_composition(int domain) { return local_composition("bag-cli-test", domain, "localhost"); }
 
-template <class T>
-raw::Sample to_raw(const T& msg) {
-  typename TopicTraits<T>::PubSubType ps;
-  raw::Sample s;
-  auto* m = const_cast<T*>(&msg);
-  eprosima::fastrtps::rtps::SerializedPayload_t pl(ps.getSerializedSizeProvider(m)());
-  EXPECT_TRUE(ps.serialize(m, &pl));
-  s.cdr.assign(pl.data, pl.data + pl.length);
-  if (TopicTraits<T>::keyed) {
-    eprosima::fastrtps::rtps::InstanceHandle_t h;
-    EXPECT_TRUE(ps.getKey(m, &h, false));
-    s.has_key = true;
-    std::memcpy(s.key.data(), h.value, 16);
-  }
-  return s;
-}
 
 pbd::msg::RobotState state(uint64_t seq) {
   pbd::msg::RobotState s;

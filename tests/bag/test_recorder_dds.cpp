@@ -30,47 +30,13 @@ namespace {
 
 using namespace std::chrono_literals;
 
-Composition domain_composition(int domain) {
-  Composition c;
-  c.name = "bag-test";
-  c.dds.domain = domain;
-  MachineSpec m;
-  m.name = "localhost";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
-  return c;
-}
+Composition domain_composition(int domain) { return local_composition("bag-test", domain, "localhost"); }
 
 int64_t wall_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-/// Bytes and key hash of a compiled sample, as its Fast DDS writer would send them.
-template <class T>
-raw::Sample to_raw(const T& msg) {
-  typename TopicTraits<T>::PubSubType ps;
-  raw::Sample s;
-  auto* m = const_cast<T*>(&msg);
-  eprosima::fastrtps::rtps::SerializedPayload_t pl(ps.getSerializedSizeProvider(m)());
-  EXPECT_TRUE(ps.serialize(m, &pl));
-  s.cdr.assign(pl.data, pl.data + pl.length);
-  if (TopicTraits<T>::keyed) {
-    eprosima::fastrtps::rtps::InstanceHandle_t h;
-    EXPECT_TRUE(ps.getKey(m, &h, false));
-    s.has_key = true;
-    std::memcpy(s.key.data(), h.value, 16);
-  }
-  return s;
-}
 
-template <class T>
-bool from_bytes(const std::vector<uint8_t>& b, T& out) {
-  typename TopicTraits<T>::PubSubType ps;
-  eprosima::fastrtps::rtps::SerializedPayload_t pl(static_cast<uint32_t>(b.size()));
-  std::memcpy(pl.data, b.data(), b.size());
-  pl.length = static_cast<uint32_t>(b.size());
-  return ps.deserialize(&pl, &out);
-}
 
 pbd::msg::RobotState state(const std::string& robot, uint64_t seq) {
   pbd::msg::RobotState s;

@@ -155,18 +155,8 @@ size_t count(const std::string& s, const std::string& what) {
 }
 
 pbd::Composition one_process(int domain, std::vector<pbd::ComponentInstance> components) {
-  pbd::Composition c;
-  c.name = "cli-live-test";
-  c.dds.domain = domain;
-  pbd::MachineSpec m;
-  m.name = "local";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
-  pbd::ProcessSpec p;
-  p.name = "host";
-  p.machine = "local";
-  p.components = std::move(components);
-  c.processes = {p};
+  pbd::Composition c = pbd::test::local_composition("cli-live-test", domain);
+  pbd::test::add_process(c, "host", std::move(components));
   return c;
 }
 

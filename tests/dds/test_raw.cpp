@@ -1,6 +1,8 @@
 // pbd::raw: discovery callbacks (writers and topics appearing and going, with type name, keyed-ness and
 // QoS), raw readers (serialized CDR with the encapsulation header, instance keys), raw writers (a keyed
 // replay keeps the recorded instances, seen by a reader of the compiled type).
+#include "../common/host_test_util.hpp"
+
 #include <pbd/raw.hpp>
 #include <pbd/runtime.hpp>
 #include <pbd/topic_traits.hpp>
@@ -30,26 +32,8 @@ namespace fdds = eprosima::fastdds::dds;
 using namespace std::chrono_literals;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-Composition domain_composition(int domain) {
-  Composition c;
-  c.name = "raw-test";
-  c.dds.domain = domain;
-  MachineSpec m;
-  m.name = "localhost";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
-  return c;
-}
+Composition domain_composition(int domain) { return local_composition("raw-test", domain, "localhost"); }
 
-template <class Pred>
-bool wait_until(Pred p, std::chrono::milliseconds timeout = 10s) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!p()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
 
 /// A participant with compiled types (what a component or another program is to the raw side).
 template <class T>
@@ -160,7 +144,7 @@ TEST(RawDiscovery, WritersAndTopicsAppearAndGoWithTypeKeyAndQos) {
   d.on_topic_writers([&](const raw::Endpoint& e, bool alive) { topics.add(e, alive); });
   TypedPeer<msg::ExampleSample> peer(60, "raw/discovery");
   fdds::DataWriter* w1 = peer.writer(true, true, 0.5, true);
-  ASSERT_TRUE(wait_until([&] { return endpoints.count("raw/discovery", true, true) == 1; }));
+  ASSERT_TRUE(eventually([&] { return endpoints.count("raw/discovery", true, true) == 1; }));
   const raw::Endpoint e = endpoints.first("raw/discovery", true);
   EXPECT_EQ(e.type, "pbd::msg::ExampleSample");
   EXPECT_TRUE(e.keyed);
@@ -175,26 +159,26 @@ TEST(RawDiscovery, WritersAndTopicsAppearAndGoWithTypeKeyAndQos) {
   // A second writer of the topic: one more endpoint, no new topic event; a reader is reported too.
   fdds::DataWriter* w2 = peer.writer(false, false);
   fdds::DataReader* r = peer.reader(false, false);
-  ASSERT_TRUE(wait_until([&] { return endpoints.count("raw/discovery", true, true) == 2; }));
-  ASSERT_TRUE(wait_until([&] { return endpoints.count("raw/discovery", false, true) == 1; }));
+  ASSERT_TRUE(eventually([&] { return endpoints.count("raw/discovery", true, true) == 2; }));
+  ASSERT_TRUE(eventually([&] { return endpoints.count("raw/discovery", false, true) == 1; }));
   EXPECT_FALSE(endpoints.first("raw/discovery", false).qos.reliable);
   EXPECT_EQ(topics.count("raw/discovery", true, true), 1u);
 
   // A callback added late hears the present first.
   Events late;
   const int id = d.on_endpoint([&](const raw::Endpoint& x, bool alive) { late.add(x, alive); });
-  ASSERT_TRUE(wait_until([&] { return late.count("raw/discovery", true, true) == 2; }));
+  ASSERT_TRUE(eventually([&] { return late.count("raw/discovery", true, true) == 2; }));
   d.remove_callback(id);
 
   peer.pub->delete_datawriter(w1);
-  ASSERT_TRUE(wait_until([&] { return endpoints.count("raw/discovery", true, false) == 1; }));
+  ASSERT_TRUE(eventually([&] { return endpoints.count("raw/discovery", true, false) == 1; }));
   EXPECT_EQ(topics.count("raw/discovery", true, false), 0u);   // w2 still writes it
   peer.pub->delete_datawriter(w2);
-  ASSERT_TRUE(wait_until([&] { return topics.count("raw/discovery", true, false) == 1; }));
+  ASSERT_TRUE(eventually([&] { return topics.count("raw/discovery", true, false) == 1; }));
   peer.sub->delete_datareader(r);
-  ASSERT_TRUE(wait_until([&] { return endpoints.count("raw/discovery", false, false) == 1; }));
+  ASSERT_TRUE(eventually([&] { return endpoints.count("raw/discovery", false, false) == 1; }));
   EXPECT_EQ(late.count("raw/discovery", true, false), 0u);   // removed: hears nothing more
-  EXPECT_TRUE(d.endpoints().empty() || wait_until([&] { return d.endpoints().empty(); }));
+  EXPECT_TRUE(d.endpoints().empty() || eventually([&] { return d.endpoints().empty(); }));
 }
 
 TEST(RawTopics, KeyedSamplesAsCdrWithKeysAndReplayKeepsInstances) {
@@ -209,7 +193,7 @@ TEST(RawTopics, KeyedSamplesAsCdrWithKeysAndReplayKeepsInstances) {
     std::lock_guard<std::mutex> l(m);
     if (alive && e.topic == "raw/keyed") reader = d.reader(e);
   });
-  ASSERT_TRUE(wait_until([&] {
+  ASSERT_TRUE(eventually([&] {
     std::lock_guard<std::mutex> l(m);
     return reader && reader->matched_writers() == 1;
   }));
@@ -219,7 +203,7 @@ TEST(RawTopics, KeyedSamplesAsCdrWithKeysAndReplayKeepsInstances) {
     ASSERT_TRUE(w->write(&sent.back()));
   }
   std::vector<raw::Sample> got;
-  ASSERT_TRUE(wait_until([&] {
+  ASSERT_TRUE(eventually([&] {
     raw::Sample s;
     while (reader->wait(1ms) && reader->take(s)) got.push_back(s);
     return got.size() >= sent.size();
@@ -260,7 +244,7 @@ TEST(RawTopics, KeyedSamplesAsCdrWithKeysAndReplayKeepsInstances) {
   ASSERT_TRUE(rw->write(dispose));
   size_t n = 0;
   bool disposed_seen = false;
-  ASSERT_TRUE(wait_until([&] {
+  ASSERT_TRUE(eventually([&] {
     msg::ExampleSample s;
     fdds::SampleInfo info;
     while (tr->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
@@ -300,13 +284,13 @@ TEST(RawTopics, UnkeyedSamplesBothWays) {
   EXPECT_FALSE(e->qos.reliable);
   EXPECT_EQ(e->type, "pbd::msg::RecorderControl");
   auto r = d.reader(*e);
-  ASSERT_TRUE(wait_until([&] { return r->matched_writers() == 1; }));
+  ASSERT_TRUE(eventually([&] { return r->matched_writers() == 1; }));
   msg::RecorderControl c;
   c.schema_version(TopicTraits<msg::RecorderControl>::schema_version);
   c.dataset("lab");
   ASSERT_TRUE(w->write(&c));
   raw::Sample s;
-  ASSERT_TRUE(wait_until([&] { return r->wait(1ms) && r->take(s); }));
+  ASSERT_TRUE(eventually([&] { return r->wait(1ms) && r->take(s); }));
   EXPECT_FALSE(s.has_key);
   EXPECT_EQ(s.cdr, peer.bytes(c));
   // And back: raw bytes into a reader of the compiled type.
@@ -318,7 +302,7 @@ TEST(RawTopics, UnkeyedSamplesBothWays) {
   out.cdr = peer.bytes(c);
   msg::RecorderControl back;
   fdds::SampleInfo info;
-  ASSERT_TRUE(wait_until([&] {
+  ASSERT_TRUE(eventually([&] {
     rw->write(out);   // best-effort: repeat until one arrives
     std::this_thread::sleep_for(10ms);
     return tr->take_next_sample(&back, &info) == ReturnCode_t::RETCODE_OK && info.valid_data &&

@@ -113,13 +113,7 @@ using pbd::test::eventually;
 
 pbd::Composition composition(int domain, const pbd::ursim::Ports& ports,
                              const std::map<std::string, pbd::ParamValue>& extra = {}) {
-  pbd::Composition c;
-  c.name = "ur10-bridge-test";
-  c.dds.domain = domain;
-  pbd::MachineSpec m;
-  m.name = "local";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
+  pbd::Composition c = pbd::test::local_composition("ur10-bridge-test", domain);
   pbd::ProcessSpec p;
   p.name = "robot";
   p.machine = "local";

@@ -44,23 +44,13 @@ CliRun pbd_cli(const std::string& args) {
 using pbd::test::eventually;
 
 pbd::Composition composition(int domain, const pbd::ursim::Ports& ports) {
-  pbd::Composition c;
-  c.name = "ur10-cli-test";
-  c.dds.domain = domain;
-  pbd::MachineSpec m;
-  m.name = "local";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
-  pbd::ProcessSpec p;
-  p.name = "robot";
-  p.machine = "local";
-  pbd::ComponentInstance bridge;
-  bridge.type = "ur10_bridge";
-  bridge.name = "bridge";
-  bridge.params = {{"rtde_port", int64_t{ports.rtde}}, {"script_port", int64_t{ports.realtime}},
-                   {"dashboard_port", int64_t{ports.dashboard}}, {"connect_timeout_s", 0.5}};
-  p.components = {bridge};
-  c.processes.push_back(p);
+  pbd::Composition c = pbd::test::local_composition("ur10-cli-test", domain);
+  pbd::test::add_process(c, "robot",
+                         {pbd::test::component("ur10_bridge", "bridge",
+                                               {{"rtde_port", int64_t{ports.rtde}},
+                                                {"script_port", int64_t{ports.realtime}},
+                                                {"dashboard_port", int64_t{ports.dashboard}},
+                                                {"connect_timeout_s", 0.5}})});
   return c;
 }
 

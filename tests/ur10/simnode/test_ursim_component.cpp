@@ -220,18 +220,8 @@ pbd::ComponentInstance bridge(const std::string& robot, const std::string& model
 }
 
 pbd::Composition lab_of(int domain, std::vector<pbd::ComponentInstance> components) {
-  pbd::Composition c;
-  c.name = "ursim-test";
-  c.dds.domain = domain;
-  pbd::MachineSpec m;
-  m.name = "local";
-  m.address = "127.0.0.1";
-  c.machines.push_back(m);
-  pbd::ProcessSpec p;
-  p.name = "lab";
-  p.machine = "local";
-  p.components = std::move(components);
-  c.processes.push_back(p);
+  pbd::Composition c = pbd::test::local_composition("ursim-test", domain);
+  pbd::test::add_process(c, "lab", std::move(components));
   return c;
 }
 
