@@ -280,6 +280,11 @@ bool Writer::wait_matched(int n, std::chrono::nanoseconds timeout) const {
   }
   return true;
 }
+bool Writer::wait_acknowledged(std::chrono::nanoseconds timeout) const {
+  const auto ns = std::max<int64_t>(timeout.count(), 0);
+  const eprosima::fastrtps::Duration_t d(static_cast<int32_t>(ns / 1'000'000'000), static_cast<uint32_t>(ns % 1'000'000'000));
+  return impl_->w->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+}
 const std::string& Writer::topic() const { return impl_->topic_name; }
 
 // ----------------------------------------------------------------------------------------------------

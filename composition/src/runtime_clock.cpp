@@ -105,6 +105,35 @@ void SteppedClock::rebase(int64_t t_ns) {
   rebase_seq_.fetch_add(1, std::memory_order_acq_rel);
 }
 
+bool SteppedClock::flush(std::chrono::milliseconds timeout) {
+  struct Pending {
+    std::mutex m;
+    std::condition_variable cv;
+    size_t left = 0;
+  };
+  auto pending = std::make_shared<Pending>();
+  {
+    // As in advance_to: mutex_ is not held while an executor's lock is taken; advance_mutex_ keeps detach() out.
+    std::lock_guard<std::mutex> advancing(advance_mutex_);
+    std::vector<detail::ExecutorCore*> executors;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      executors = executors_;
+    }
+    std::lock_guard<std::mutex> l(pending->m);
+    for (auto* e : executors) {
+      if (!e->busy()) continue;   // nothing queued: nothing to wait for
+      const bool queued = e->post_internal([pending] {
+        std::lock_guard<std::mutex> done(pending->m);
+        if (--pending->left == 0) pending->cv.notify_all();
+      });
+      pending->left += queued ? 1 : 0;   // a stopped executor has nothing left to run
+    }
+  }
+  std::unique_lock<std::mutex> l(pending->m);
+  return pending->cv.wait_for(l, timeout, [&] { return pending->left == 0; });
+}
+
 const char* to_string(Logger::Level level) {
   switch (level) {
     case Logger::Level::Debug: return "debug";
@@ -281,6 +310,9 @@ void TopicClock::start(dds::DomainParticipant* participant, const std::string& t
     ack.process(m.follower);
     dds::SampleInfo info;
     bool started = false;
+    std::string last_source;   // the last tick handled: a repeat of it (the publisher resending) is only acknowledged
+    uint64_t last_tick = 0;
+    int64_t last_time = 0;
     const auto lost_after = std::chrono::duration<double>(m.lost_after_s);
     std::unique_lock<std::mutex> lock(m.mutex);
     while (!m.stop) {
@@ -303,13 +335,36 @@ void TopicClock::start(dds::DomainParticipant* participant, const std::string& t
         if (lost_.exchange(false)) {
           log_(Logger::Level::Info, "topic clock: ticks again on `" + m.topic + "`");
         }
-        if (!started || tick.time_ns() < now_ns()) {
-          rebase(tick.time_ns());   // the first tick, or a replay looping back: deadlines move along
+        const bool repeat = started && tick.tick() == last_tick && tick.time_ns() == last_time && tick.source() == last_source;
+        if (repeat) {
+          // handled already: acknowledge again
+        } else if (!started) {
+          rebase(tick.time_ns());   // the first tick: deadlines move along
           started = true;
+        } else if (tick.time_ns() < now_ns()) {
+          // a replay looping back: what arrived before this tick is handled on the old timeline first (bounded:
+          // a component stuck in a callback does not stop the time for longer)
+          if (!flush(std::chrono::milliseconds(500))) {
+            log_(Logger::Level::Warn, "topic clock: a component did not finish its queued work within 500 ms before "
+                                      "the time went back on `" + m.topic + "`");
+          }
+          rebase(tick.time_ns());
         } else {
+          // Lockstep: what arrived before this tick (a replay's samples, the simulator's state) and waits in a
+          // component's queue is handled at the old time first. Samples delivered inline ran on the receiving
+          // thread before the tick was received. Only busy executors are waited for (bounded, as above).
+          if (tick.lockstep() && !flush(std::chrono::milliseconds(500))) {
+            log_(Logger::Level::Warn, "topic clock: a component did not finish its queued work within 500 ms of a tick on `" +
+                                          m.topic + "`");
+          }
           advance_to(tick.time_ns());
         }
-        ticks_.fetch_add(1);
+        if (!repeat) {
+          last_source = tick.source();
+          last_tick = tick.tick();
+          last_time = tick.time_ns();
+          ticks_.fetch_add(1);
+        }
         ack.source(tick.source());
         ack.tick(tick.tick());
         ack.time_ns(tick.time_ns());
@@ -346,6 +401,7 @@ struct ClockPublisher::Impl {
   std::map<std::string, uint64_t> acked;   // follower → last tick acknowledged
   uint64_t tick = 0;
   uint64_t timeouts = 0;
+  uint64_t resends = 0;
   pbd::msg::ClockTick sample;
   pbd::msg::ClockAck ack;
 
@@ -383,7 +439,8 @@ int ClockPublisher::followers() const {
   return std::min(acks.current_count, ticks.current_count);
 }
 
-int ClockPublisher::publish(int64_t t_ns, bool lockstep, std::chrono::milliseconds timeout) {
+int ClockPublisher::publish(int64_t t_ns, bool lockstep, std::chrono::milliseconds timeout,
+                            std::chrono::milliseconds resend) {
   Impl& d = *impl_;
   const int expected = followers();
   uint64_t k;
@@ -404,8 +461,24 @@ int ClockPublisher::publish(int64_t t_ns, bool lockstep, std::chrono::millisecon
   if (!lockstep || expected == 0) {
     return count();
   }
-  if (!d.cv.wait_for(lock, timeout, [&] { return count() >= expected; })) {
-    ++d.timeouts;
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  const auto slice = std::max(resend, std::chrono::milliseconds(1));
+  for (;;) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= until) {
+      ++d.timeouts;
+      break;
+    }
+    if (d.cv.wait_for(lock, std::min<std::chrono::steady_clock::duration>(slice, until - now),
+                      [&] { return count() >= expected; })) {
+      break;
+    }
+    if (std::chrono::steady_clock::now() < until) {
+      ++d.resends;
+      lock.unlock();
+      d.dds.writer->write(&d.sample);   // the same tick again
+      lock.lock();
+    }
   }
   return count();
 }
@@ -413,6 +486,11 @@ int ClockPublisher::publish(int64_t t_ns, bool lockstep, std::chrono::millisecon
 uint64_t ClockPublisher::ticks() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->tick;
+}
+
+uint64_t ClockPublisher::resends() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->resends;
 }
 
 uint64_t ClockPublisher::timeouts() const {

@@ -218,16 +218,17 @@ bool ExecutorCore::post(std::function<void()> fn) {
   return true;
 }
 
-void ExecutorCore::post_internal(std::function<void()> fn) {
+bool ExecutorCore::post_internal(std::function<void()> fn) {
   {
     std::lock_guard<std::mutex> lock(q_mutex_);
     if (stop_) {
-      return;
+      return false;
     }
     busy_.fetch_add(1, std::memory_order_acq_rel);
     tasks_.push_back(Task{std::move(fn), true});
   }
   cv_.notify_one();
+  return true;
 }
 
 int64_t ExecutorCore::lock_at_now(std::unique_lock<std::mutex>& lock) {

@@ -59,8 +59,9 @@ public:
   void stop();                        ///< joins the threads; pending tasks are dropped
   /// A task of the component (ctx().post): false when the queue is full, stopped or in error.
   bool post(std::function<void()> fn);
-  /// A task of the runtime (drains, fd events): bounded by construction, always queued until stop().
-  void post_internal(std::function<void()> fn);
+  /// A task of the runtime (drains, fd events): bounded by construction, always queued until stop()
+  /// (false: stopped, not queued).
+  bool post_internal(std::function<void()> fn);
   TimerId add_timer(std::chrono::nanoseconds first, std::chrono::nanoseconds period, std::function<void()> fn);
   /// Reads the clock and takes q_mutex_ with no stepped-clock rebase in between (see the definition).
   int64_t lock_at_now(std::unique_lock<std::mutex>& lock);
@@ -78,6 +79,7 @@ public:
   /// Cancels every timer, loop and watch and drops every queued component task (error, cleanup).
   void clear_component_work();
   uint64_t posts_dropped() const { return posts_dropped_.load(std::memory_order_relaxed); }
+  bool busy() const { return busy_.load(std::memory_order_acquire) != 0; }   ///< a task queued or running
 
   /// Inline entry for a delivery from a foreign thread: succeeds only when the component is idle (no
   /// task queued or running, not already inside it on this thread, lock free). Pair with leave().

@@ -388,7 +388,7 @@ TEST_F(ReplayDds, TheMcapPlayerComponentPlaysWhileActiveAndPausesWhileInactive) 
   const Composition comp = composition(8,
                                        "  - name: player\n    machine: local\n    components:\n"
                                        "      - type: mcap_player\n        name: player\n        params: { file: \"" +
-                                           path + "\", clock: none, domain: 8, wait_readers_s: 10 }\n");
+                                           path + "\", clock: none, wait_readers_s: 10 }\n");
   raw::Domain reader_side(comp, "local", "test-reader");
   raw::Qos q;
   q.reliable = true;

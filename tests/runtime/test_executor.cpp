@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <future>
 
 namespace pbd::test {
 namespace {
@@ -140,6 +142,29 @@ TEST(FakeClock, TimersFireDeterministicallyOnAdvance) {
   EXPECT_EQ(seen, (std::vector<int64_t>{30'000'000}));
   EXPECT_EQ(probe->ticks(), 5);
   host.shutdown();
+}
+
+TEST(FakeClock, FlushWaitsForTheTasksQueuedBeforeIt) {
+  // What a topic clock does before time goes back: the work queued on the old timeline runs on it first.
+  auto clock = std::make_shared<FakeClock>();
+  auto comp = make_composition(106, {make_process("p", {make_instance("test_probe", "probe", {})})});
+  auto opts = quiet_options();
+  opts.clock = clock;
+  ProcessHost host(comp, "p", opts);
+  ASSERT_TRUE(host.start().ok);
+  auto* probe = dynamic_cast<TestProbe*>(host.component("probe"));
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::atomic<bool> second_ran{false};
+  probe->post_fn([released] { released.wait(); });   // a busy component
+  probe->post_fn([&] { second_ran = true; });         // queued behind it
+  EXPECT_FALSE(clock->flush(std::chrono::milliseconds(50))) << "the component is still busy";
+  EXPECT_FALSE(second_ran.load());
+  release.set_value();
+  EXPECT_TRUE(clock->flush(std::chrono::milliseconds(5000)));
+  EXPECT_TRUE(second_ran.load()) << "flush returned only after the task queued before it ran";
+  host.shutdown();
+  EXPECT_TRUE(clock->flush(std::chrono::milliseconds(50))) << "nothing left to wait for once the executors stopped";
 }
 
 TEST(FakeClock, SourceToSinkWithoutSleeping) {

@@ -2,8 +2,8 @@
 // Its topics are the recording's (type names and QoS as recorded), so none is declared here; it owns the
 // replay clock of the composition's `clock: topic` processes when `clock` is publish or lockstep (its own
 // process must then run `clock: system`, like the simulator's). The replayed topics are written on a
-// participant of its own on DDS domain `domain` with multicast discovery (a component is not handed its
-// process's participant; the clock is on that one).
+// participant of its own (pbd::raw::own_domain: the process's domain, discovery mode and transports; or, with
+// `domain` >= 0, that DDS domain with multicast discovery); the clock is on the process's participant.
 #include <pbd/bag/player_dds.hpp>
 #include <pbd/component.hpp>
 #include <pbd/inspect.hpp>
@@ -28,7 +28,7 @@ struct McapPlayerParams {
   std::string clock_topic = "system/clock";
   double clock_period_s = 0.01;
   double clock_timeout_s = 2.0;
-  int64_t domain = 0;
+  int64_t domain = -1;
   double wait_readers_s = 0;
 };
 
@@ -54,7 +54,9 @@ public:
         .param("clock_topic", &Params::clock_topic, "topic of the replay clock")
         .param("clock_period_s", &Params::clock_period_s, "s", 0.0, 10.0, "replay-time period of ticks between samples")
         .param("clock_timeout_s", &Params::clock_timeout_s, "s", 0.001, 60.0, "lockstep: wall time a tick waits at most")
-        .param("domain", &Params::domain, "1", 0.0, 232.0, "DDS domain of the replayed topics (multicast discovery)")
+        .param("domain", &Params::domain, "1", -1.0, 232.0,
+               "DDS domain of the replayed topics (-1: the process's, with the composition's discovery; "
+               ">= 0: that domain, multicast discovery)")
         .param("wait_readers_s", &Params::wait_readers_s, "s", 0.0, 600.0,
                "before playing, wait up to this long for a reader of every replayed topic");
   }
@@ -79,8 +81,12 @@ public:
     o.lockstep = p.clock == "lockstep";
     o.clock_timeout = std::chrono::milliseconds(static_cast<int64_t>(p.clock_timeout_s * 1000 + 0.5));
     o.wait_readers_s = p.wait_readers_s;
-    domain_ = std::make_unique<raw::Domain>(pbd::inspect::domain_target(static_cast<int>(p.domain)).composition, "",
-                                            "mcap_player/" + ctx().name(), false);
+    if (p.domain >= 0) {
+      domain_ = std::make_shared<raw::Domain>(pbd::inspect::domain_target(static_cast<int>(p.domain)).composition, "",
+                                              "mcap_player/" + ctx().name(), false);
+    } else {
+      domain_ = raw::own_domain(ctx(), "mcap_player/" + ctx().name());
+    }
     if (p.clock != "none") clock_ = ctx().make_clock_publisher(p.clock_topic, "player/" + ctx().name());
     replay_ = std::make_unique<Replay>(*domain_, clock_.get(), p.file, o, [this](const std::string& l) { log().warn(l); });
     const Player& pl = replay_->player();
@@ -122,7 +128,7 @@ private:
     domain_.reset();
     started_ = reported_ = false;
   }
-  std::unique_ptr<raw::Domain> domain_;
+  std::shared_ptr<raw::Domain> domain_;
   std::unique_ptr<pbd::ClockPublisher> clock_;
   std::unique_ptr<Replay> replay_;
   bool started_ = false, reported_ = false;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace pbd::bag {
 
@@ -15,7 +16,8 @@ int64_t mono_ns() {
 }  // namespace
 
 struct Replay::SinkImpl : PlayerSink {
-  explicit SinkImpl(Replay& replay) : r(replay), warned(replay.writers_.size(), false) {}
+  explicit SinkImpl(Replay& replay)
+      : r(replay), warned(replay.writers_.size(), false), wrote(replay.writers_.size(), false) {}
   bool sample(const PlayerEvent& e) override {
     const size_t i = static_cast<size_t>(e.topic - r.player_->topics().data());
     raw::Writer& w = *r.writers_[i];
@@ -26,7 +28,10 @@ struct Replay::SinkImpl : PlayerSink {
       s = &copy;
     }
     std::string err;
-    if (w.write(*s, &err)) return true;
+    if (w.write(*s, &err)) {
+      wrote[i] = true;
+      return true;
+    }
     if (!warned[i]) {
       warned[i] = true;
       if (r.log_) r.log_("write refused on `" + e.topic->out_topic + "` (reported once per topic): " + err);
@@ -34,10 +39,20 @@ struct Replay::SinkImpl : PlayerSink {
     return false;
   }
   void clock(int64_t t) override {
-    if (r.clock_) r.clock_->publish(t, r.opt_.lockstep, r.opt_.clock_timeout);
+    if (!r.clock_) return;
+    if (r.opt_.lockstep && !std::getenv("PBD_NO_DRAIN")) {   // what was written before this tick reaches its readers first
+      for (size_t i = 0; i < wrote.size(); ++i) {
+        if (wrote[i]) {
+          r.writers_[i]->wait_acknowledged(r.opt_.clock_timeout);
+          wrote[i] = false;
+        }
+      }
+    }
+    r.clock_->publish(t, r.opt_.lockstep, r.opt_.clock_timeout);
   }
   Replay& r;
   std::vector<bool> warned;
+  std::vector<bool> wrote;   // since the last tick
   raw::Sample copy;
 };
 

@@ -135,6 +135,9 @@ public:
   int matched_readers() const;        ///< readers matched right now
   /// Waits until at least `n` readers are matched (true) or the timeout passed.
   bool wait_matched(int n, std::chrono::nanoseconds timeout) const;
+  /// Waits until every matched reliable reader has acknowledged every sample written so far (true), or the
+  /// timeout passed (false). Immediate for a best-effort writer. The player drains with it before a clock tick.
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) const;
   const std::string& topic() const;
 
 private:

@@ -58,6 +58,11 @@ public:
   /// Jumps to t without firing anything: every timer and loop deadline moves by the same amount (the
   /// first tick of a topic clock, a replay that loops back).
   void rebase(int64_t t_ns);
+  /// Waits until every component executor on this clock has run the tasks queued before the call (sample
+  /// deliveries, posted work): true, or false when `timeout` of wall time passed first. A topic clock calls it
+  /// before a lockstep tick and before time goes back (a replay's loop), so what arrived before the tick is
+  /// handled at the time before it. Idle executors are not waited for.
+  bool flush(std::chrono::milliseconds timeout);
 
 private:
   friend class detail::ExecutorCore;
@@ -95,10 +100,14 @@ public:
   /// Follower processes matched right now (their ack writers).
   int followers() const;
   /// Publishes time t. lockstep: waits (at most `timeout` of wall time) until every follower matched at
-  /// publication has acknowledged it; returns the number of acknowledgements (== followers: in step).
-  int publish(int64_t t_ns, bool lockstep = true, std::chrono::milliseconds timeout = std::chrono::milliseconds(2000));
+  /// publication has acknowledged it, sending the same tick again every `resend` meanwhile (a follower whose
+  /// reader matched the tick writer after the writer matched it drops the first copy); returns the number
+  /// of acknowledgements (== followers: in step). Followers handle a repeated tick once and acknowledge it again.
+  int publish(int64_t t_ns, bool lockstep = true, std::chrono::milliseconds timeout = std::chrono::milliseconds(2000),
+              std::chrono::milliseconds resend = std::chrono::milliseconds(50));
   uint64_t ticks() const;          ///< ticks published
   uint64_t timeouts() const;       ///< lockstep waits that ended by timeout
+  uint64_t resends() const;        ///< ticks sent again because an acknowledgement was late
 
 private:
   struct Impl;

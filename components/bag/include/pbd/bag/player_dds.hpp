@@ -36,7 +36,10 @@ namespace pbd::bag {
 
 struct ReplayOptions {
   PlayerOptions player;
-  bool lockstep = true;                          ///< ticks wait for the followers' acknowledgements
+  /// Ticks wait for the followers' acknowledgements, and before each tick the reliable writers that wrote since
+  /// the last one wait (at most clock_timeout) until their readers acknowledged: a sample published before a
+  /// tick has reached its readers when the tick goes out.
+  bool lockstep = true;
   std::chrono::milliseconds clock_timeout{2000}; ///< wall time a lockstep tick waits at most
   double wait_readers_s = 0;                     ///< before playing: until every writer matched a reader, at most this [s]
   int history_depth = 100;                       ///< KEEP_LAST depth of the writers
