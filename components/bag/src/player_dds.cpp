@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 namespace pbd::bag {
 
@@ -40,7 +39,7 @@ struct Replay::SinkImpl : PlayerSink {
   }
   void clock(int64_t t) override {
     if (!r.clock_) return;
-    if (r.opt_.lockstep && !std::getenv("PBD_NO_DRAIN")) {   // what was written before this tick reaches its readers first
+    if (r.opt_.lockstep) {   // what was written before this tick reaches its readers first
       for (size_t i = 0; i < wrote.size(); ++i) {
         if (wrote[i]) {
           r.writers_[i]->wait_acknowledged(r.opt_.clock_timeout);
