@@ -1,6 +1,6 @@
 // Item 5 of issue 11, deterministic debugging: the simulated lab (config/compositions/sim_lab.yaml, lockstep on the
-// simulator's clock; its 5 demonstrations, 2 new starts to keep it short) is recorded by raw readers in this test
-// (written per components/bag/README.md), then
+// simulator's clock; its 5 demonstrations, 2 new starts to keep it short) is recorded by the project's recorder
+// (config/compositions/sim_lab_record.yaml: its `recording` process's mcap_recorder, on the compared topics), then
 //   1. EXACT: the recorded robot/state, models/ds, task/target, safety/status and executor/control, in the
 //      player's order (pbd::bag::Player on a fake clock), decoded from their CDR into a fresh DsPolicy (the
 //      executor's DDS-free core, configured from the composition's parameters) give the recorded robot/cmd_twist
@@ -64,79 +64,6 @@ bool decode(const raw::Sample& s, T& out) {
   pl.length = static_cast<uint32_t>(s.cdr.size());
   return t.deserialize(&pl, &out);
 }
-
-/// Records topics of a domain as they get writers (raw readers matching each writer), log_time = reception.
-class TestRecorder {
-public:
-  TestRecorder(const Composition& c, const std::string& path, const std::vector<std::string>& topics)
-      : domain_(c, "local", "test-recorder"), wanted_(topics.begin(), topics.end()) {
-    mcap::WriterOptions o = test::RecordingWriter::default_options();
-    o.compression = mcap::Compression::Zstd;
-    o.chunk_size = 1 << 20;
-    w_ = std::make_unique<test::RecordingWriter>(path, o);
-    domain_.on_topic_writers([this](const raw::Endpoint& e, bool alive) {
-      std::lock_guard<std::mutex> l(mu_);
-      if (!alive || !wanted_.count(e.topic) || topics_.count(e.topic)) return;
-      Topic t;
-      t.reader = domain_.reader(e, 5000);
-      TopicInfo info;
-      info.topic = e.topic;
-      info.type = e.type;
-      info.keyed = e.keyed;
-      info.qos = e.qos;
-      t.channel = w_->topic(info);
-      t.keyed = e.keyed;
-      topics_.emplace(e.topic, std::move(t));
-    });
-    thread_ = std::thread([this] {
-      raw::Sample s;
-      while (!stop_) {
-        {
-          std::lock_guard<std::mutex> l(mu_);
-          for (auto& [name, t] : topics_) {
-            while (t.reader->take(s)) {
-              ++counts_[name];
-              if (t.keyed) {
-                w_->keyed(t.channel, s.reception_time_ns, s.kind, s.key, s.cdr);
-              } else if (s.kind == raw::Sample::Kind::Data) {
-                w_->data(t.channel, s.reception_time_ns, s.cdr, s.source_time_ns);
-              }
-            }
-          }
-        }
-        std::this_thread::sleep_for(1ms);
-      }
-    });
-  }
-  ~TestRecorder() {   // a failed assertion leaves the scope early: stop the thread, never std::terminate
-    stop_ = true;
-    if (thread_.joinable()) thread_.join();
-  }
-  /// Stops, closes the file; the samples recorded per topic.
-  std::map<std::string, uint64_t> close() {
-    stop_ = true;
-    if (thread_.joinable()) thread_.join();
-    std::lock_guard<std::mutex> l(mu_);
-    topics_.clear();
-    w_->close();
-    return counts_;
-  }
-
-private:
-  struct Topic {
-    std::unique_ptr<raw::Reader> reader;
-    uint16_t channel = 0;
-    bool keyed = false;
-  };
-  raw::Domain domain_;
-  std::set<std::string> wanted_;
-  std::mutex mu_;
-  std::unique_ptr<test::RecordingWriter> w_;
-  std::map<std::string, Topic> topics_;
-  std::map<std::string, uint64_t> counts_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
 
 ComponentInstance* find(Composition& c, const std::string& name) {
   for (auto& p : c.processes)
@@ -211,8 +138,19 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   fs::remove_all(out);
   fs::create_directories(out);
   const std::string bag = (out / "sim_lab.mcap").string();
-  Composition c = load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab.yaml");
+  // The lab as users record it: sim_lab_record.yaml, whose `recording` process runs the project's mcap_recorder
+  // (here on the replayed and compared topics only, so the recorder adds little load to the lab).
+  Composition c = load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab_record.yaml");
   c.dds.domain = 6;
+  {
+    ComponentInstance* r = find(c, "bag_recorder");
+    ASSERT_NE(r, nullptr) << "sim_lab_record.yaml has the mcap_recorder `bag_recorder`";
+    ASSERT_EQ(r->type, "mcap_recorder");
+    r->params["output"] = bag;
+    r->params["topics"] = kRecorded;
+    r->params["depth"] = int64_t{5000};
+    r->params["overwrite"] = true;
+  }
   find(c, "ursim")->params["port_base"] = int64_t{1600};
   find(c, "bridge")->params["port_base"] = int64_t{1600};
   find(c, "recorder")->params["dataset_dir"] = (out / "datasets").string();
@@ -225,10 +163,8 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
   find(c, "runner")->params["exit_when_done"] = false;
   find(c, "runner")->params["start_offsets"] = std::vector<double>{0.05, -0.04, 0.0, -0.04, 0.05, 0.03};
   const auto t_lab = std::chrono::steady_clock::now();
-  std::map<std::string, uint64_t> counts;
   {
-    TestRecorder rec(c, bag, kRecorded);
-    std::vector<std::unique_ptr<ProcessHost>> hosts;
+    std::vector<std::unique_ptr<ProcessHost>> hosts;   // `recording` first: it is the first process
     for (const auto& p : c.processes) {
       hosts.push_back(std::make_unique<ProcessHost>(c, p.name, pbd::test::quiet_host_options()));
       const StartReport r = hosts.back()->start();
@@ -237,11 +173,28 @@ TEST(PlayerLab, RecordedSimLabGivesTheSameCommandsExactlyOnTheCoreAndWithinToler
     const auto give_up = std::chrono::steady_clock::now() + 120s;   // hang guard only (the lab takes ~10 s)
     while (!fs::exists(out / "report.csv") && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(50ms);
     std::this_thread::sleep_for(300ms);
-    for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();
-    counts = rec.close();
+    for (auto it = hosts.rbegin(); it != hosts.rend(); ++it) (*it)->shutdown();   // the recorder closes the file last
   }
   ASSERT_TRUE(fs::exists(out / "report.csv")) << "the lab did not finish";
-  std::printf("sim lab recorded in %.1f s:", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_lab).count());
+  std::map<std::string, uint64_t> counts;   // from the file's summary (the recorder closed it)
+  {
+    mcap::Reader r(bag);
+    ASSERT_TRUE(r.has_summary()) << bag << ": " << r.summary_problem();
+    ASSERT_TRUE(r.summary().statistics.has_value());
+    for (const auto& [id, n] : r.summary().statistics->channel_message_counts) {
+      const auto& ch = r.summary().channels.at(id);
+      if (!is_instance_channel(ch.topic, ch.message_encoding)) counts[ch.topic] = n;
+    }
+    bool dropped_meta = false;
+    for (const auto& md : r.read_metadata()) {
+      if (md.name != kMetaDropped) continue;
+      dropped_meta = true;
+      for (const auto& [topic, v] : md.metadata) EXPECT_EQ(v, "reader=0 queue=0") << topic << ": the recorder lost samples";
+    }
+    EXPECT_TRUE(dropped_meta) << "the recorder's drop counts";
+  }
+  std::printf("sim lab recorded by mcap_recorder in %.1f s:",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_lab).count());
   for (const auto& [t, n] : counts) std::printf(" %s %llu", t.c_str(), static_cast<unsigned long long>(n));
   std::printf("\n");
   ASSERT_GT(counts["robot/state"], 100u);
