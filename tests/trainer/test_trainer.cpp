@@ -325,7 +325,7 @@ TEST(Trainer, AModelThatDoesNotVerifyIsNotPublishable) {
     ASSERT_TRUE(core.submit(request("bad"), demos()).accepted);
     core.wait_idle();
     ASSERT_EQ(sink.results.size(), 1u);
-    EXPECT_EQ(sink.results[0].phase, Phase::Done);
+    EXPECT_EQ(sink.results[0].phase, Phase::Failed) << "TRAIN_DONE means published";
     EXPECT_FALSE(sink.results[0].publishable);
     EXPECT_NE(sink.results[0].message.find(variant == 0 ? "do not reach the target" : "stability margin"),
               std::string::npos)

@@ -6,7 +6,9 @@
 // demos/processed holds its N demonstrations and sends one trainer/request. A take the recorder refused (a gap in
 // the state stream, too short, ...) or a demonstration the preprocessor refused leaves fewer than N: after
 // `processed_wait_s` it teaches another take, up to `max_takes` in all, then trains on what was accepted (at least
-// `min_demos`), as a person would who is told a take did not count.
+// `min_demos`), as a person would who is told a take did not count. A training run the trainer reports FAILED (no
+// stable model, or one whose reproductions do not reach the target) is requested again with the next seed, up to
+// `train_attempts` in all.
 //
 // The hand is a closed loop on robot/state: pull = v_desired + gain · (p_desired − p), orientation held at the pose
 // of the first state (ω = orientation_gain · rotvec(R_hold R_tcpᵀ)); everything runs on the process clock (the
@@ -59,6 +61,7 @@ struct ScriptedTeacherParams {
   bool train = true;
   double processed_wait_s = 3.0;
   int64_t max_takes = 0;     // 0: 2 N
+  int64_t train_attempts = 3;
   int64_t min_demos = 2;
   std::string model_name;
 };
@@ -90,9 +93,13 @@ public:
                "after the last take: how long to wait for demos/processed to hold N before teaching another take")
         .param("max_takes", &Params::max_takes, "1", 0.0, 1000.0, "most takes in all (0: 2 N); then train on what was accepted")
         .param("min_demos", &Params::min_demos, "1", 1.0, 100.0, "fewest accepted demonstrations trained on after max_takes")
+        .param("train_attempts", &Params::train_attempts, "1", 1.0, 100.0,
+               "training runs requested in all (the seed + 1 each time) while the trainer reports FAILED")
         .param("model_name", &Params::model_name, "model name of the request (empty: the dataset)")
         .read("state", &ScriptedTeacher::state_in_, "robot/state", pbd::QosSpec::state_stream(), "the arm's state")
         .read("processed", &ScriptedTeacher::processed_in_, "demos/processed", pbd::QosSpec::latched(), "training sets")
+        .read("progress", &ScriptedTeacher::progress_in_, "trainer/progress", pbd::QosSpec::event(),
+              "the training runs it requested: FAILED ones are requested again")
         .write("hand", &ScriptedTeacher::hand_out_, "sim/hand", pbd::QosSpec::state_stream(), "the simulated hand")
         .write("control", &ScriptedTeacher::control_out_, "robot/control", pbd::QosSpec::event(), "freedrive on / off")
         .write("recorder", &ScriptedTeacher::recorder_out_, "recorder/control", pbd::QosSpec::event(), "take start / stop")
@@ -112,6 +119,22 @@ public:
     processed_in_.on_sample([this](const pbd::msg::TrainingSet& t, const pbd::SampleInfo&) {
       if (t.dataset() == params().dataset) processed_demos_ = t.demo_indices().size();
     });
+    progress_in_.on_sample([this](const pbd::msg::TrainProgress& pr, const pbd::SampleInfo&) {
+      if (phase_ != Phase::WaitModel || pr.request_id() != request_id_) return;
+      if (pr.phase() == pbd::msg::TRAIN_DONE) {
+        log().info("request " + request_id_ + ": model published");
+        enter(Phase::Done);
+      } else if (pr.phase() == pbd::msg::TRAIN_FAILED || pr.phase() == pbd::msg::TRAIN_CANCELLED) {
+        if (attempts_ < params().train_attempts) {
+          log().warn("request " + request_id_ + " failed (" + pr.message() + "): training again with the next seed");
+          request_training();
+        } else {
+          log().error("request " + request_id_ + " failed (" + pr.message() + "), the last of " +
+                      std::to_string(params().train_attempts) + " attempts (train_attempts): no model");
+          enter(Phase::Done);
+        }
+      }
+    });
   }
 
   void on_activate() override {
@@ -124,7 +147,7 @@ public:
   }
 
 private:
-  enum class Phase { WaitState, Freedrive, ToStart, SettleStart, Demo, SettleEnd, Release, WaitProcessed, Done };
+  enum class Phase { WaitState, Freedrive, ToStart, SettleStart, Demo, SettleEnd, Release, WaitProcessed, WaitModel, Done };
 
   double now() const { return clock().now_s(); }
   V3 tcp() const {
@@ -233,21 +256,33 @@ private:
                       " takes (max_takes), fewer than min_demos " + std::to_string(p.min_demos) + ": not training");
           enter(Phase::Done);
         } else if (enough || gave_up) {
-          pbd::msg::TrainRequest r;
-          r.schema_version(pbd::TopicTraits<pbd::msg::TrainRequest>::schema_version);
-          r.request_id(p.dataset + "-" + std::to_string(static_cast<long long>(p.seed)) + "-" + std::to_string(done_));
-          r.dataset(p.dataset);
-          r.model_name(p.model_name.empty() ? p.dataset : p.model_name);
-          r.stamp_ns(clock().now_ns());
-          request_out_.write(r);
-          log().info("training set of " + std::to_string(processed_demos_) + " demonstrations: requested " + r.request_id());
-          enter(Phase::Done);
+          log().info("training set of " + std::to_string(processed_demos_) + " demonstrations");
+          request_training();
         }
         return;
       }
+      case Phase::WaitModel:   // trainer/progress moves on (request_training again, or Done)
       case Phase::Done:
         return;
     }
+  }
+
+  /// One more training run: the first with the trainer's default seed, each further one with seed = attempt number.
+  void request_training() {
+    const Params& p = params();
+    ++attempts_;
+    pbd::msg::TrainRequest r;
+    r.schema_version(pbd::TopicTraits<pbd::msg::TrainRequest>::schema_version);
+    r.request_id(p.dataset + "-" + std::to_string(static_cast<long long>(p.seed)) + "-" + std::to_string(done_) +
+                 (attempts_ > 1 ? "-a" + std::to_string(attempts_) : ""));
+    r.dataset(p.dataset);
+    r.model_name(p.model_name.empty() ? p.dataset : p.model_name);
+    if (attempts_ > 1) r.seed(static_cast<uint64_t>(attempts_));
+    r.stamp_ns(clock().now_ns());
+    request_id_ = r.request_id();
+    request_out_.write(r);
+    log().info("requested " + request_id_ + (attempts_ > 1 ? " (attempt " + std::to_string(attempts_) + ")" : ""));
+    enter(Phase::WaitModel);
   }
 
   void begin_demo() {
@@ -330,6 +365,7 @@ private:
 
   pbd::Input<pbd::msg::RobotState> state_in_;
   pbd::Input<pbd::msg::TrainingSet> processed_in_;
+  pbd::Input<pbd::msg::TrainProgress> progress_in_;
   pbd::Output<pbd::msg::SimHand> hand_out_;
   pbd::Output<pbd::msg::RobotControl> control_out_;
   pbd::Output<pbd::msg::RecorderControl> recorder_out_;
@@ -342,6 +378,8 @@ private:
   V3 first_{}, goal_{}, start_{}, from_{};
   pbd::ur::Vec3 hold_{};
   int64_t done_ = 0;
+  int64_t attempts_ = 0;
+  std::string request_id_;
   uint64_t hand_seq_ = 0, control_seq_ = 0;
   std::mt19937_64 rng_;
   pbd::TimerId loop_ = 0;

@@ -575,6 +575,7 @@ void TrainerCore::run(Job& job) {
       res.message = why.empty() ? "K = " + std::to_string(outcome.k) + ", " + pbd::seds::to_string(sr.status) +
                                       ", stability margin " + num(sr.stability_margin) + ", cost " + num(sr.final_cost)
                                 : "trained but not publishable: " + why;
+      if (!why.empty()) res.phase = Phase::Failed;   // TRAIN_DONE means published: a refused model is a failure
     }
   }
   res.seconds = now_s() - t0;
