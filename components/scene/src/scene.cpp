@@ -144,6 +144,7 @@ std::vector<Capsule> scene_capsules(const Scene& scene, double t, bool robot, bo
   if (people)
     for (const Person& p : scene.people)
       for (const Capsule& c : person_capsules(p, t)) out.push_back(c);
+  for (const Capsule& c : scene.objects) out.push_back(c);
   return out;
 }
 
@@ -261,6 +262,7 @@ void Renderer::render(const Scene& scene, double t, std::uint64_t seed, std::uin
   }
   for (const Person& p : scene.people)
     for (const Capsule& c : person_capsules(p, t)) caps_.push_back(c);
+  for (const Capsule& c : scene.objects) caps_.push_back(c);
   for (const Capsule& c : caps_) cast_capsule(c);
   if (true_depth) std::copy(zbuf_.begin(), zbuf_.end(), true_depth);
 

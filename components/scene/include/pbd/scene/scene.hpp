@@ -81,13 +81,14 @@ struct Scene {
   std::vector<Box> boxes;
   Robot robot{};
   std::vector<Person> people;
+  std::vector<Capsule> objects;   ///< further shapes as they are at the frame's time (a == b: a sphere), e.g. a marker
   SensorModel sensor{};
 };
 
 /// A camera pose looking from `eye` at `target` (base frame), image "up" toward +z.
 ur::Transform look_at(const Vec3& eye, const Vec3& target) noexcept;
 
-/// Everything the scene contains as capsules at time t (robot links (+ tool) first, then people).
+/// Everything the scene contains as capsules at time t (robot links (+ tool) first, then people, then objects).
 std::vector<Capsule> scene_capsules(const Scene& scene, double t, bool robot = true, bool people = true);
 
 /// Renders frames of one sensor. Construction precomputes the pixel rays (setup, allocates); render()
