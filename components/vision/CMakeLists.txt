@@ -2,12 +2,12 @@
 # camera-to-base calibration from a marker on the arm (pbd calibrate camera), and vision-based demonstration
 # capture (a hand-held ball tracked and segmented like the demo recorder). The components
 # (vision_demo_capture, hand_scene_camera) are built only with the framework.
-add_library(pbd_vision SHARED src/sphere_detector.cpp src/calibration.cpp src/capture.cpp src/hand_scene.cpp)
+add_library(pbd_vision SHARED src/sphere_detector.cpp src/calibration.cpp src/capture.cpp src/hand_scene.cpp src/param_file.cpp)
 add_library(pbd::vision ALIAS pbd_vision)
 set_target_properties(pbd_vision PROPERTIES EXPORT_NAME vision OUTPUT_NAME pbd_vision)
 target_include_directories(pbd_vision PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(pbd_vision PUBLIC pbd::safety pbd::ur_kinematics pbd::recorder pbd::scene PRIVATE Eigen3::Eigen pbd::warnings)
+target_link_libraries(pbd_vision PUBLIC pbd::safety pbd::ur_kinematics pbd::recorder pbd::scene PRIVATE Eigen3::Eigen yaml-cpp pbd::warnings)
 target_compile_features(pbd_vision PUBLIC cxx_std_17)
 target_compile_options(pbd_vision PRIVATE -O3)
 pbd_export(pbd_vision)
