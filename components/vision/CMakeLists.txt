@@ -2,7 +2,8 @@
 # camera-to-base calibration from a marker on the arm (pbd calibrate camera), and vision-based demonstration
 # capture (a hand-held ball tracked and segmented like the demo recorder). The components
 # (vision_demo_capture, hand_scene_camera) are built only with the framework.
-add_library(pbd_vision SHARED src/sphere_detector.cpp src/calibration.cpp src/capture.cpp src/hand_scene.cpp src/param_file.cpp)
+add_library(pbd_vision SHARED src/sphere_detector.cpp src/calibration.cpp src/capture.cpp src/hand_scene.cpp src/param_file.cpp
+  src/calibration_folder.cpp)
 add_library(pbd::vision ALIAS pbd_vision)
 set_target_properties(pbd_vision PROPERTIES EXPORT_NAME vision OUTPUT_NAME pbd_vision)
 target_include_directories(pbd_vision PUBLIC
