@@ -3,10 +3,11 @@
 # and published on demos/raw exactly as the demo recorder publishes the robot's TCP, so the same preprocessor and
 # trainer learn a stable model from it (models/ds, vision_demo_output/models/drawn.yaml).
 #
-#   camera    hand_scene_camera: a synthetic Kinect (pbd::scene) watching the person draw 3 takes (30 Hz); with a
+#   camera    hand_scene_camera: a synthetic Kinect (pbd::scene) watching the person draw 4 takes (30 Hz); with a
 #             real Kinect: the kinect_camera component instead, and the extrinsic from `pbd calibrate camera`
 #   capture   vision_demo_capture: background of the first frames, the ball found among the foreground, motion
-#             segmentation (onset / stillness) like demo_recorder; asks for training after 3 demonstrations
+#             segmentation (onset / stillness) like demo_recorder; asks for training after 3 demonstrations (a
+#             take refused, e.g. the ball lost for longer than max_gap_s, is made up by the 4th)
 #   learn     preprocessor + trainer
 #
 # The extrinsic below is the synthetic camera's pose (look_at from (-0.6, -0.7, 1.3) toward (0.8, 0.1, 0.45)).
@@ -21,7 +22,7 @@ processes:
     components:
       - type: hand_scene_camera
         name: camera
-        params: { camera_id: kinect, rate_hz: 30, takes: 3, seed: 1 }
+        params: { camera_id: kinect, rate_hz: 30, takes: 4, seed: 1 }
   - name: capture
     restart: never
     components:

@@ -17,7 +17,7 @@ CaptureConfig default_capture_config() {
   c.recorder.dataset = "vision";
   c.recorder.segmentation = recorder::Segmentation::Motion;
   c.recorder.expected_rate_hz = 30;
-  c.recorder.max_gap_s = 0.2;
+  c.recorder.max_gap_s = 0.5;
   c.recorder.min_samples = 10;
   c.recorder.onset_speed = 0.06;
   c.recorder.onset_time_s = 0.1;

@@ -31,7 +31,7 @@ struct VisionDemoCaptureParams {
   int64_t min_samples = 10;
   double min_duration_s = 0.5;
   double max_duration_s = 60.0;
-  double max_gap_s = 0.2;
+  double max_gap_s = 0.5;
   double onset_speed = 0.06;
   double onset_time_s = 0.1;
   double still_speed = 0.025;
