@@ -48,8 +48,8 @@ TEST(SphereDetector, FindsTheMarkerAtItsRenderedCentre) {
   }
   std::printf("marker found in %d of %zu poses, %d within 6 mm (worst of those %.2f mm)\n", found, poses.size(), right,
               worst * 1000);
-  EXPECT_GE(right, 8);             // measured: 8 of 12 random poses (the ball hidden behind the wrist in the others)
-  EXPECT_LE(found - right, 2);     // a wrong sphere where the ball is hidden: the calibration drops it as an outlier
+  EXPECT_GE(right, 10);            // measured: 10 of 12 random poses (the ball hidden behind the wrist in the others)
+  EXPECT_EQ(found, right);         // where it is hidden, nothing else (the arm's capsule ends have other radii)
 }
 
 TEST(SphereDetector, NothingInAnEmptyRoom) {
@@ -87,7 +87,7 @@ TEST(CameraCalibration, RecoversTheExtrinsicWithKinectNoise) {
   const double dp = distance(res.camera_to_base.p, truth.p), dr = rotation_error(res.camera_to_base, truth);
   std::printf("used %d, dropped %zu, not seen %zu: position error %.2f mm, rotation error %.2f mrad, residual rms %.2f mm max %.2f mm\n",
               res.used, res.dropped.size(), res.not_seen.size(), dp * 1000, dr * 1000, res.rms * 1000, res.max * 1000);
-  EXPECT_GE(res.used, 7);
+  EXPECT_GE(res.used, 9);
   EXPECT_LT(dp, 0.005);     // stated tolerance: 5 mm
   EXPECT_LT(dr, 0.005);     // and 5 mrad (0.29 deg)
   EXPECT_GT(res.rms, 0.0);  // the Kinect's noise shows in the residual

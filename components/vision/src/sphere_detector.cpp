@@ -106,13 +106,15 @@ int SphereDetector::refine(Vec3& c, double tol, double& rms) const noexcept {
   const int W = cfg_.width, H = cfg_.height;
   int n = 0;
   for (int it = 0; it < 10; ++it) {
-    const double gate = it < 3 ? 2.0 * tol : tol;
+    const double gate = it < 2 ? 1.5 * tol : tol;
     const double uc = fx * c[0] / c[2] + cfg_.intrinsics.cx, vc = fy * c[1] / c[2] + cfg_.intrinsics.cy;
-    const double R = 1.05 * fx * r / c[2];
+    const double R = 0.9 * fx * r / c[2];   // inside the silhouette: grazing edge pixels and what touches the ball stay out
     double A[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, b[3] = {0, 0, 0}, ss = 0;
     n = 0;
     for (int v = std::max(0, static_cast<int>(vc - R)); v <= std::min(H - 1, static_cast<int>(vc + R)); ++v) {
       for (int u = std::max(0, static_cast<int>(uc - R)); u <= std::min(W - 1, static_cast<int>(uc + R)); ++u) {
+        const double du = u - uc, dv = (v - vc) * fx / fy;
+        if (du * du + dv * dv > R * R) continue;
         if (z_[static_cast<std::size_t>(v) * W + u] <= 0.f) continue;
         const Vec3 p = point(u, v);
         const Vec3 d{p[0] - c[0], p[1] - c[1], p[2] - c[2]};
@@ -156,16 +158,18 @@ double SphereDetector::fitted_radius(const Vec3& c0, double tol) const noexcept 
   const int W = cfg_.width, H = cfg_.height;
   double c[4] = {c0[0], c0[1], c0[2], cfg_.radius};
   const double uc = fx * c0[0] / c0[2] + cfg_.intrinsics.cx, vc = fy * c0[1] / c0[2] + cfg_.intrinsics.cy;
-  const double R = 1.1 * fx * cfg_.radius / c0[2];
+  const double R = 0.9 * fx * cfg_.radius / c0[2];
   for (int it = 0; it < 8; ++it) {
     double A[4][4] = {}, b[4] = {};
     int n = 0;
     for (int v = std::max(0, static_cast<int>(vc - R)); v <= std::min(H - 1, static_cast<int>(vc + R)); ++v) {
       for (int u = std::max(0, static_cast<int>(uc - R)); u <= std::min(W - 1, static_cast<int>(uc + R)); ++u) {
+        const double du = u - uc, dv = (v - vc) * fx / fy;
+        if (du * du + dv * dv > R * R) continue;
         if (z_[static_cast<std::size_t>(v) * W + u] <= 0.f) continue;
         const Vec3 p = point(u, v);
         const Vec3 d0{p[0] - c0[0], p[1] - c0[1], p[2] - c0[2]};
-        if (!(std::fabs(norm(d0) - cfg_.radius) < 2 * tol)) continue;
+        if (!(std::fabs(norm(d0) - cfg_.radius) < tol)) continue;
         const Vec3 d{p[0] - c[0], p[1] - c[1], p[2] - c[2]};
         const double l = norm(d);
         if (l < 1e-9) continue;

@@ -48,7 +48,7 @@ const Command reg{
     "  --write FILE       composition whose component gets `extrinsic: [x, y, z, rx, ry, rz]` (camera optical frame\n"
     "                     in the base frame [m, rad]) and `calibration_residual` (the largest residual [m])\n"
     "  --component NAME   the component's name, or its type if no component has that name (default safety_monitor)\n"
-    "  options: --marker-radius M (0.05)  --marker-offset X,Y,Z (0,0,0.2: the ball's centre from the flange [m])\n"
+    "  options: --marker-radius M (0.035)  --marker-offset X,Y,Z (0,0,0.2: the ball's centre from the flange [m])\n"
     "           --model ur10|ur10e  --min-poses N (4)  --outlier M (0.03)  --intrinsics FX,FY,CX,CY\n"
     "           --robot-id ID (ur10)  --camera-id ID (any)  --wait S (5: live, for a frame and a state)\n"
     "  exit code: 0 calibrated (and written), 1 no calibration (the reason: too few poses, collinear, ...), 2 usage",

@@ -15,7 +15,8 @@
 //     thicker links or a person's torso fit only along a line of tangency, and are not surrounded by
 //     background;
 //  4. the best 8 distinct hypotheses above min_disc_fraction and min_ring_fraction are kept; the best is
-//     refined: Gauss-Newton on the centre over the inlier points (sum of (|p - c| - r)^2, inliers chosen
+//     refined: Gauss-Newton on the centre over the inlier points within 0.9 projected radii (grazing edge
+//     pixels and what touches the ball, a forearm or a stick, stay out; sum of (|p - c| - r)^2, inliers chosen
 //     again each iteration), then a fit with a free radius over the same points must agree with r within
 //     radius_tolerance (the arm's capsule ends are spheres too, of other radii); else the next one.
 // The tolerance at depth z is 2.5 sigma (1.4e-3 z^2) + half a disparity step + tolerance_margin.
@@ -39,7 +40,7 @@ struct SphereDetectorConfig {
   int width = safety::kDepthWidth;            ///< [px]
   int height = safety::kDepthHeight;          ///< [px]
   safety::DepthUnit unit = safety::DepthUnit::RawDisparity;
-  double radius = 0.05;                       ///< sphere radius [m], (0.005, 0.5]
+  double radius = 0.035;                      ///< sphere radius [m], (0.005, 0.5]; differ from the arm's link radii (0.05-0.095 m)
   double min_range = 0.5;                     ///< nearer readings are ignored [m]
   double max_range = 3.5;                     ///< farther readings are ignored [m]
   int seed_step = 2;                          ///< seed grid [px], 1..16
