@@ -62,8 +62,8 @@ YAML::Node find_component(const YAML::Node& root, const std::string& component, 
       if (!p.IsMap() || !p["components"] || !p["components"].IsSequence()) continue;
       for (const YAML::Node& c : p["components"]) {
         if (!c.IsMap()) continue;
-        if (c["name"] && c["name"].as<std::string>() == component) return c;
-        if (c["type"] && c["type"].as<std::string>() == component && !c["name"]) {
+        if (c["name"] && c["name"].IsScalar() && c["name"].Scalar() == component) return c;
+        if (c["type"] && c["type"].IsScalar() && c["type"].Scalar() == component && !c["name"]) {
           by_type = c;
           ++types;
         }
@@ -77,8 +77,20 @@ YAML::Node find_component(const YAML::Node& root, const std::string& component, 
 
 }  // namespace
 
+static std::string set_params(const std::string& yaml, const std::string& component,
+                              const std::vector<std::pair<std::string, std::string>>& values, const std::string& label);
+
 std::string set_component_params(const std::string& yaml, const std::string& component,
                                  const std::vector<std::pair<std::string, std::string>>& values, const std::string& label) {
+  try {
+    return set_params(yaml, component, values, label);
+  } catch (const YAML::Exception& e) {
+    throw ParamFileError(label + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg + " (component `" + component + "`)");
+  }
+}
+
+static std::string set_params(const std::string& yaml, const std::string& component,
+                              const std::vector<std::pair<std::string, std::string>>& values, const std::string& label) {
   const std::string masked = mask_references(yaml);
   YAML::Node root;
   try {
