@@ -3,7 +3,9 @@ pbd_add_gtest(pbd_test_vision_core test_calibration.cpp test_capture.cpp test_pa
   LIBS pbd::vision pbd::scene pbd::seds yaml-cpp LABELS vision)
 if(PBD_WITH_FRAMEWORK AND TARGET pbd)
   # `pbd calibrate camera` end to end (runs the built pbd; no DDS in the --from mode)
-  pbd_add_gtest(pbd_test_vision_cli test_calibrate_cli.cpp LIBS pbd::vision pbd::scene yaml-cpp LABELS vision)
+  # --live on DDS domain 59 (the test publishes kinect/depth and robot/state)
+  pbd_add_gtest(pbd_test_vision_cli test_calibrate_cli.cpp test_calibrate_live.cpp
+    LIBS pbd::vision pbd::scene pbd::runtime pbd::idl yaml-cpp LABELS vision)
   target_compile_definitions(pbd_test_vision_cli PRIVATE PBD_CLI="$<TARGET_FILE:pbd>")
   add_dependencies(pbd_test_vision_cli pbd)
 endif()
