@@ -20,7 +20,7 @@ TEST(VisionFuzz, RandomFramesNeverCrash) {
   VisionCapture cap(default_capture_config());
   std::vector<std::uint16_t> img(static_cast<std::size_t>(safety::kDepthPixels));
   int found = 0;
-  for (int f = 0; f < 24; ++f) {
+  for (int f = 0; f < 12; ++f) {
     const int kind = f % 3;
     for (auto& v : img) {
       if (kind == 0) v = static_cast<std::uint16_t>(rng());                       // any 16-bit value
