@@ -63,6 +63,12 @@ processes:
       - type: safety_monitor
         name: monitor
         params: { robot_id: ur10 }   # extrinsic and residual from pbd calibrate camera
+  - name: capture
+    components:
+      - type: vision_demo_capture
+        name: capture
+        params:
+          dataset: drawn
 )";
 
 }  // namespace
@@ -72,15 +78,15 @@ TEST(CalibrateCli, FromAFolderIntoTheCompositionsParameters) {
   write_folder(dir + "/frames", 12);
   const std::string yaml = dir + "/lab.yaml";
   std::ofstream(yaml) << kLab;
-  const CliRun r = pbd_cli("calibrate camera --from " + dir + "/frames --write " + yaml + " --component monitor");
+  const CliRun r = pbd_cli("calibrate camera --from " + dir + "/frames --write " + yaml + " --component monitor --component capture");
   std::printf("%s", r.out.c_str());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("residual: rms"), std::string::npos);
   EXPECT_NE(r.out.find("written to " + yaml), std::string::npos);
   const YAML::Node params = YAML::LoadFile(yaml)["processes"][0]["components"][0]["params"];
-  ASSERT_TRUE(params["extrinsic"]) << r.out;
+  ASSERT_TRUE(params["camera_pose"]) << r.out;
   ur::Vec6 pose{};
-  for (int i = 0; i < 6; ++i) pose[static_cast<std::size_t>(i)] = params["extrinsic"][i].as<double>();
+  for (int i = 0; i < 6; ++i) pose[static_cast<std::size_t>(i)] = params["camera_pose"][i].as<double>();
   const ur::Transform got = ur::pose_to_transform(pose), truth = calibration_camera();
   EXPECT_LT(distance(got.p, truth.p), 0.005);
   EXPECT_LT(rotation_error(got, truth), 0.005);
@@ -91,6 +97,12 @@ TEST(CalibrateCli, FromAFolderIntoTheCompositionsParameters) {
   std::ifstream in(yaml);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("# extrinsic and residual from pbd calibrate camera"), std::string::npos) << text;
+  // the second component got the same values, in its block params
+  const YAML::Node capture = YAML::LoadFile(yaml)["processes"][1]["components"][0]["params"];
+  ASSERT_TRUE(capture["camera_pose"]) << text;
+  EXPECT_EQ(capture["camera_pose"][2].as<double>(), params["camera_pose"][2].as<double>());
+  EXPECT_EQ(capture["calibration_residual"].as<double>(), residual);
+  EXPECT_EQ(capture["dataset"].as<std::string>(), "drawn");
 }
 
 TEST(CalibrateCli, BadFoldersAndTooFewPosesExitOne) {

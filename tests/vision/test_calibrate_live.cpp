@@ -185,9 +185,9 @@ TEST(CalibrateCli, LiveFromTopicsWithTheOperatorAtTheKeyboard) {
   std::printf("%s", cli.seen.c_str());
   ASSERT_EQ(code, 0) << cli.seen;
   const YAML::Node params = YAML::LoadFile(comp)["processes"][0]["components"][0]["params"];
-  ASSERT_TRUE(params && params["extrinsic"]) << cli.seen;
+  ASSERT_TRUE(params && params["camera_pose"]) << cli.seen;
   ur::Vec6 e{};
-  for (int i = 0; i < 6; ++i) e[static_cast<std::size_t>(i)] = params["extrinsic"][i].as<double>();
+  for (int i = 0; i < 6; ++i) e[static_cast<std::size_t>(i)] = params["camera_pose"][i].as<double>();
   EXPECT_LT(distance(ur::pose_to_transform(e).p, calibration_camera().p), 0.005);
   EXPECT_LT(rotation_error(ur::pose_to_transform(e), calibration_camera()), 0.005);
   EXPECT_TRUE(fs::exists(dir / "saved" / "poses.csv"));   // --save: the folder for --from

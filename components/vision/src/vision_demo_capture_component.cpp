@@ -2,7 +2,7 @@
 //   kinect/depth + recorder/control → demos/raw (reliable, transient-local, keyed by dataset + index, as the
 //   demo_recorder publishes them: the same preprocessor and trainer learn from it) + dataset folder.
 // A hand-held ball of ball_radius is tracked in the depth frames (background of the first background_frames
-// frames, the ball among the foreground), mapped to the base frame with `extrinsic` (pbd calibrate camera) and
+// frames, the ball among the foreground), mapped to the base frame with `camera_pose` (pbd calibrate camera) and
 // segmented by motion onset / stillness or by recorder/control like the demo recorder.
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
@@ -18,7 +18,8 @@ namespace pbd::vision {
 
 struct VisionDemoCaptureParams {
   std::string camera_id;                      // empty: any
-  std::vector<double> extrinsic;              // x, y, z, rx, ry, rz: the camera's optical frame in the base frame
+  std::vector<double> camera_pose;            // x, y, z, rx, ry, rz: the camera's optical frame in the base frame
+  double calibration_residual = 0;            // of camera_pose [m], logged; 0: not given
   std::vector<double> intrinsics{594.21, 591.04, 339.5, 242.7};
   double ball_radius = 0.04;
   int64_t background_frames = 10;
@@ -48,8 +49,10 @@ public:
                                   "extrinsic and publishes demonstrations on demos/raw as the demo recorder does "
                                   "(motion or recorder/control segmentation)")
         .param("camera_id", &Params::camera_id, "camera whose frames are used (empty: any)")
-        .param("extrinsic", &Params::extrinsic, "m, rad", -10.0, 10.0,
-               "camera optical frame in the base frame: x, y, z, rx, ry, rz (pbd calibrate camera); required")
+        .param("camera_pose", &Params::camera_pose, "m, rad", -10.0, 10.0,
+               "camera-to-base: the optical frame in the base frame, x, y, z, rx, ry, rz (pbd calibrate camera); required")
+        .param("calibration_residual", &Params::calibration_residual, "m", 0.0, 1.0,
+               "largest residual of the calibration (pbd calibrate camera writes it with camera_pose): logged; 0: not given")
         .param("intrinsics", &Params::intrinsics, "px", 1.0, 5000.0, "fx, fy, cx, cy of the depth camera")
         .param("ball_radius", &Params::ball_radius, "m", 0.01, 0.2, "radius of the tracked ball")
         .param("background_frames", &Params::background_frames, "1", 1.0, 1000.0, "first frames averaged into the background (nobody's hand in view)")
@@ -84,15 +87,15 @@ public:
 
   void on_configure() override {
     const Params& p = params();
-    if (p.extrinsic.size() != 6)
-      throw std::invalid_argument("extrinsic needs 6 values (x, y, z, rx, ry, rz) [m, rad] from `pbd calibrate camera`, got " +
-                                  std::to_string(p.extrinsic.size()));
+    if (p.camera_pose.size() != 6)
+      throw std::invalid_argument("parameter `camera_pose`: needs 6 values [x, y, z, rx, ry, rz] (m, rad) from `pbd calibrate camera`, got " +
+                                  std::to_string(p.camera_pose.size()));
     if (p.intrinsics.size() != 4)
       throw std::invalid_argument("intrinsics needs 4 values (fx, fy, cx, cy) [px], got " + std::to_string(p.intrinsics.size()));
     CaptureConfig c = default_capture_config();
     c.detector.intrinsics = {p.intrinsics[0], p.intrinsics[1], p.intrinsics[2], p.intrinsics[3]};
     c.detector.radius = p.ball_radius;
-    c.camera_to_base = ur::pose_to_transform({p.extrinsic[0], p.extrinsic[1], p.extrinsic[2], p.extrinsic[3], p.extrinsic[4], p.extrinsic[5]});
+    c.camera_to_base = ur::pose_to_transform({p.camera_pose[0], p.camera_pose[1], p.camera_pose[2], p.camera_pose[3], p.camera_pose[4], p.camera_pose[5]});
     c.background_frames = static_cast<int>(p.background_frames);
     c.foreground_margin = p.foreground_margin;
     c.search_radius_px = static_cast<int>(p.search_radius_px);
@@ -113,6 +116,9 @@ public:
     r.speed_filter_s = p.speed_filter_s;
     r.return_distance = p.return_distance;
     cap_ = std::make_unique<VisionCapture>(c);   // throws std::invalid_argument naming the field
+    log().info(p.calibration_residual > 0
+                   ? "camera pose calibrated with a largest residual of " + std::to_string(p.calibration_residual * 1000) + " mm"
+                   : std::string("camera pose given without a calibration residual"));
     depth_in_.on_sample([this](const pbd::msg::DepthFrame& f, const pbd::SampleInfo&) {
       if (!params().camera_id.empty() && f.camera_id() != params().camera_id) return;
       if (f.width() != static_cast<uint32_t>(safety::kDepthWidth) || f.height() != static_cast<uint32_t>(safety::kDepthHeight) ||

@@ -1,7 +1,7 @@
 // pbd calibrate camera — the Kinect's camera-to-base transform from a marker ball on the arm (pbd::vision):
 // from a folder of recorded frames + poses, or live (kinect/depth + robot/state: the operator moves the arm in
-// freedrive and presses Enter at each pose; nothing is commanded). Writes `extrinsic` and
-// `calibration_residual` into a component's parameters in a composition file and reports the residual.
+// freedrive and presses Enter at each pose; nothing is commanded). Writes `camera_pose` (the extrinsic) and
+// `calibration_residual` into components' parameters in a composition file and reports the residual.
 #include "common.hpp"
 
 #include <pbd/msg/Robot.h>
@@ -45,9 +45,12 @@ const Command reg{
     "                       [--write FILE [--component NAME]] [options]\n"
     "      kinect/depth + robot/state: move the arm in freedrive to a pose where the camera sees the ball, hold it\n"
     "      still and press Enter; `q` + Enter solves. Nothing is commanded. --save DIR keeps the frames + poses.\n"
-    "  --write FILE       composition whose component gets `extrinsic: [x, y, z, rx, ry, rz]` (camera optical frame\n"
-    "                     in the base frame [m, rad]) and `calibration_residual` (the largest residual [m])\n"
-    "  --component NAME   the component's name, or its type if no component has that name (default safety_monitor)\n"
+    "  --write FILE       composition whose component gets `camera_pose: [x, y, z, rx, ry, rz]` (the camera's optical\n"
+    "                     frame in the base frame [m, rad]) and `calibration_residual` (the largest residual [m])\n"
+    "  --component NAME   the component's name, or its type if no component has that name (default safety_monitor;\n"
+    "                     repeat for several, e.g. the monitor and vision_demo_capture)\n"
+    "  --pose-key KEY     the parameter that gets the pose (default camera_pose, as safety_monitor and\n"
+    "                     vision_demo_capture name it)\n"
     "  options: --marker-radius M (0.035)  --marker-offset X,Y,Z (0,0,0.2: the ball's centre from the flange [m])\n"
     "           --model ur10|ur10e  --min-poses N (4)  --outlier M (0.03)  --intrinsics FX,FY,CX,CY\n"
     "           --robot-id ID (ur10)  --camera-id ID (any)  --wait S (5: live, for a frame and a state)\n"
@@ -67,7 +70,8 @@ bool parse_list(const std::string& s, std::vector<double>& out, std::size_t n) {
 }
 
 struct Options {
-  std::string from, write, component = "safety_monitor", save, robot_id = "ur10", camera_id;
+  std::string from, write, save, robot_id = "ur10", camera_id, pose_key = "camera_pose";
+  std::vector<std::string> components;
   bool live = false;
   double wait = 5;
   vision::CalibrationConfig cal;
@@ -173,7 +177,8 @@ int run(const Args& all) {
     } else if (a == "--from") o.from = v();
     else if (a == "--live") o.live = true;
     else if (a == "--write") o.write = v();
-    else if (a == "--component") o.component = v();
+    else if (a == "--component") o.components.push_back(v());
+    else if (a == "--pose-key") o.pose_key = v();
     else if (a == "--save") o.save = v();
     else if (a == "--robot-id") o.robot_id = v();
     else if (a == "--camera-id") o.camera_id = v();
@@ -203,6 +208,7 @@ int run(const Args& all) {
     }
   }
   if (o.from.empty() == !o.live) throw UsageError("give either --from DIR or --live");
+  if (o.components.empty()) o.components.push_back("safety_monitor");
   std::unique_ptr<vision::CameraCalibrator> cal;
   try {
     cal = std::make_unique<vision::CameraCalibrator>(o.cal);
@@ -242,10 +248,12 @@ int run(const Args& all) {
   if (!o.write.empty()) {
     std::ostringstream res;
     res << std::setprecision(6) << r.max;
-    vision::update_param_file(o.write, o.component,
-                              {{"extrinsic", vision::format_pose(r.extrinsic, 6)}, {"calibration_residual", res.str()}});
-    std::cout << "written to " << o.write << ": " << o.component << ".extrinsic, " << o.component
-              << ".calibration_residual = " << res.str() << " m\n";
+    for (const std::string& component : o.components) {
+      vision::update_param_file(o.write, component,
+                                {{o.pose_key, vision::format_pose(r.extrinsic, 6)}, {"calibration_residual", res.str()}});
+      std::cout << "written to " << o.write << ": " << component << "." << o.pose_key << ", " << component
+                << ".calibration_residual = " << res.str() << " m\n";
+    }
   }
   return 0;
 }
