@@ -103,6 +103,13 @@ TEST(CalibrateCli, FromAFolderIntoTheCompositionsParameters) {
   EXPECT_EQ(capture["camera_pose"][2].as<double>(), params["camera_pose"][2].as<double>());
   EXPECT_EQ(capture["calibration_residual"].as<double>(), residual);
   EXPECT_EQ(capture["dataset"].as<std::string>(), "drawn");
+  // what is written is what the component declares: a composition of the capture alone validates after it
+  const std::string alone = dir + "/capture.yaml";
+  std::ofstream(alone) << "name: capture\nprocesses:\n  - name: capture\n    components:\n      - type: vision_demo_capture\n"
+                          "        name: capture\n        params: { camera_pose: [0, 0, 0, 0, 0, 0] }\n";
+  ASSERT_EQ(pbd_cli("calibrate camera --from " + dir + "/frames --write " + alone + " --component capture").code, 0);
+  const CliRun v = pbd_cli("validate " + alone);
+  EXPECT_EQ(v.code, 0) << v.out;
 }
 
 TEST(CalibrateCli, BadFoldersAndTooFewPosesExitOne) {
