@@ -26,3 +26,10 @@ target_link_libraries(pbd_kinect_probe PRIVATE pbd::kinect pbd::warnings)
 # Where fakenect's replacement libfreenect lives (for the replay test): <libdir>/fakenect.
 find_program(PBD_FAKENECT fakenect)
 set(PBD_FAKENECT_LIBDIR "${FREENECT_LIBDIR}/fakenect" CACHE INTERNAL "")
+
+# The `kinect_camera` component (DDS adapter), built into pbd::components_builtin with the framework.
+if(PBD_WITH_FRAMEWORK)
+  add_library(pbd_kinect_camera_component STATIC src/kinect_camera_component.cpp)
+  target_link_libraries(pbd_kinect_camera_component PUBLIC pbd::runtime pbd::kinect PRIVATE pbd::warnings)
+  target_link_libraries(pbd_components_builtin INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,pbd_kinect_camera_component>")
+endif()

@@ -1,0 +1,131 @@
+// The `scene_camera` component (simulated lab): a thin DDS adapter over pbd::scene. It renders the scene of a YAML
+// scene file (pbd/scene/scene_file.hpp) at rate_hz in a fixed-rate loop on the process clock — under `clock: topic`
+// every frame is stepped with the simulator's time, in lockstep — with the arm drawn at the latest joint positions
+// (robot/state, or sim/ground_truth) and the people walking as the file says (scene time 0 = activation). It publishes
+// kinect/depth exactly as kinect_camera does (raw 11-bit disparity, seq +1 per frame, stamp_ns = the process clock,
+// the sensor's intrinsics), so a safety monitor cannot tell them apart. The ground truth (person positions,
+// distances) is the same scene file evaluated at the frame's scene time (pbd::scene::person_capsules).
+#include <pbd/component.hpp>
+#include <pbd/msg/Robot.h>
+#include <pbd/msg/Sensing.h>
+#include <pbd/msg/Simulation.h>
+#include <pbd/scene/scene_file.hpp>
+#include <pbd/topic_traits.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+
+namespace pbd::scene {
+
+struct SceneCameraParams {
+  std::string scene;                    // the YAML scene file (required)
+  std::string robot_id = "ur10";        // robot drawn (key of robot/state, sim/ground_truth)
+  std::string joints = "robot_state";   // where the arm's joint positions come from
+  double rate_hz = 0;                   // frames per second [Hz] (0: the scene file's rate_hz)
+  std::string camera_id;                // DepthFrame.camera_id (empty: the scene file's)
+  double stop_after_s = 0;              // stop publishing after this much scene time (a frozen camera) [s] (0: never)
+};
+
+class SceneCamera : public pbd::ComponentWith<SceneCameraParams> {
+public:
+  static void declare(pbd::Declare<SceneCamera>& d) {
+    d.type("scene_camera", "Renders a synthetic Kinect scene (pbd scene file: room, arm at the current joints, walking "
+                           "people, sensor noise) on kinect/depth at 30 Hz on the process clock (lockstep in the sim lab)")
+        .param("scene", &Params::scene, "the YAML scene file (see components/scene/README.md)")
+        .param("robot_id", &Params::robot_id, "robot drawn (key of robot/state and sim/ground_truth)")
+        .choice("joints", &Params::joints, {"robot_state", "ground_truth", "scene"},
+                "the arm's joint positions: robot/state (the bridge), sim/ground_truth (the simulator), or the file's robot.q")
+        .param("rate_hz", &Params::rate_hz, "Hz", 0.0, 100.0, "frames per second (0: the scene file's rate_hz)")
+        .param("camera_id", &Params::camera_id, "DepthFrame.camera_id (empty: the scene file's camera_id)")
+        .param("stop_after_s", &Params::stop_after_s, "s", 0.0, 86400.0,
+               "stop publishing after this much scene time, as a frozen camera would (0: never)")
+        .read("state", &SceneCamera::state_in_, "robot/state", pbd::QosSpec::state_stream(), "joint positions of the arm")
+        .inline_delivery()
+        .read("ground_truth", &SceneCamera::truth_in_, "sim/ground_truth", pbd::QosSpec::state_stream(),
+              "exact joint positions of the simulated arm (joints: ground_truth)")
+        .inline_delivery()
+        .write("depth", &SceneCamera::depth_out_, "kinect/depth", pbd::QosSpec::large_frame(),
+               "the rendered frames (raw 11-bit disparity, as kinect_camera)");
+  }
+
+  void on_configure() override {
+    if (params().scene.empty()) throw std::invalid_argument("parameter `scene`: a scene file is required");
+    file_ = load_scene_file(params().scene);   // throws naming file, line and key
+    renderer_ = std::make_unique<Renderer>(file_.scene.sensor);
+    rate_hz_ = params().rate_hz > 0 ? params().rate_hz : file_.rate_hz;
+    const auto& sn = file_.scene.sensor;
+    frame_.schema_version(pbd::TopicTraits<pbd::msg::DepthFrame>::schema_version);
+    frame_.camera_id(params().camera_id.empty() ? file_.camera_id : params().camera_id);
+    frame_.width(static_cast<uint32_t>(sn.width));
+    frame_.height(static_cast<uint32_t>(sn.height));
+    frame_.frame("kinect_depth");
+    frame_.intrinsics().fx(sn.intrinsics.fx);
+    frame_.intrinsics().fy(sn.intrinsics.fy);
+    frame_.intrinsics().cx(sn.intrinsics.cx);
+    frame_.intrinsics().cy(sn.intrinsics.cy);
+    frame_.depth().resize(static_cast<size_t>(sn.width * sn.height));
+    q_ = file_.scene.robot.q;
+    auto take = [this](const auto& q) {
+      std::lock_guard<std::mutex> l(mu_);
+      for (int i = 0; i < 6; ++i) q_[i] = q[i];
+    };
+    if (params().joints == "robot_state")
+      state_in_.on_sample([this, take](const pbd::msg::RobotState& s, const pbd::SampleInfo&) {
+        if (s.robot_id() == params().robot_id) take(s.q());
+      });
+    if (params().joints == "ground_truth")
+      truth_in_.on_sample([this, take](const pbd::msg::SimGroundTruth& s, const pbd::SampleInfo&) {
+        if (s.robot_id() == params().robot_id) take(s.q());
+      });
+    log().info("scene " + params().scene + ": " + std::to_string(file_.scene.people.size()) + " people, " +
+               std::to_string(rate_hz_) + " Hz");
+  }
+
+  void on_activate() override {
+    t0_ns_ = clock().now_ns();
+    stopped_ = false;
+    loop_ = ctx().loop(std::chrono::nanoseconds(static_cast<int64_t>(std::llround(1e9 / rate_hz_))), [this] { tick(); });
+  }
+  void on_deactivate() override { ctx().cancel(loop_); }
+
+private:
+  void tick() {
+    const int64_t now = clock().now_ns();
+    const double t = (now - t0_ns_) * 1e-9;
+    if (params().stop_after_s > 0 && t > params().stop_after_s) {
+      if (!stopped_) log().warn("stop_after_s " + std::to_string(params().stop_after_s) + " s reached: no more frames");
+      stopped_ = true;
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      file_.scene.robot.q = q_;
+    }
+    ++seq_;
+    renderer_->render(file_.scene, t, file_.seed, seq_, frame_.depth().data());
+    frame_.seq(seq_);
+    frame_.stamp_ns(now);
+    frame_.device_timestamp(static_cast<uint32_t>(std::llround(t * 1e7)));   // a 10 MHz device clock
+    depth_out_.write(frame_);
+  }
+
+  pbd::Input<pbd::msg::RobotState> state_in_;
+  pbd::Input<pbd::msg::SimGroundTruth> truth_in_;
+  pbd::Output<pbd::msg::DepthFrame> depth_out_;
+  SceneFile file_;
+  std::unique_ptr<Renderer> renderer_;
+  double rate_hz_ = 30;
+  pbd::msg::DepthFrame frame_;   // reused: no allocation per frame
+  std::mutex mu_;
+  ur::Vec6 q_{};
+  int64_t t0_ns_ = 0;
+  uint64_t seq_ = 0;
+  bool stopped_ = false;
+  pbd::TimerId loop_ = 0;
+};
+
+}  // namespace pbd::scene
+
+PBD_REGISTER_COMPONENT(pbd::scene::SceneCamera)
