@@ -136,6 +136,13 @@ TEST(KinectCamera, AFakenectDumpIsPublishedBitForBitThenNoFramesAndEndedNothingI
   // frames 2..15 (after the pause) all arrive, each bit for bit with its timestamp, in order; none invented
   std::uint64_t last = 0;
   int after_pause = 0;
+  std::string list;
+  for (const auto& g : got) {
+    list += " " + std::to_string(g.seq) + "/" + std::to_string(g.ts) + "/" + g.camera;
+    for (const auto& [k, e] : expected)
+      if (e.second == g.hash) list += "=frame" + std::to_string(k);
+  }
+  SCOPED_TRACE("received (seq/timestamp):" + list + "\nlaunch log:\n" + out);
   for (const auto& g : got) {
     ASSERT_TRUE(expected.count(g.seq)) << "frame seq " << g.seq << " is not in the dump (invented)";
     EXPECT_EQ(g.ts, expected[g.seq].first) << "seq " << g.seq;

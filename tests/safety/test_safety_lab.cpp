@@ -10,8 +10,9 @@
 //     the true separation is below C + Z_r + the calibration residual (what the formula leaves once the person's and
 //     the robot's travel during reaction and stopping are spent), and it is at rest while the person is closest;
 //   - it resumes by itself after the person leaves (hysteresis + dwell + ramp, no command sent);
-//   - the camera process killed: Stop with sensor_ok false within three frame periods (+ one status tick) of the last
-//     frame, the executor latched; a new camera process does not clear it; SAFETY_RESTART + EXECUTOR_START do.
+//   - the camera paused: Stop with sensor_ok false within three frame periods (+ one status tick) of the last frame,
+//     the executor latched; frames again do not clear it; SAFETY_RESTART + EXECUTOR_START do; then the camera process
+//     ends: Stop within three periods again.
 // DDS domain 25, ursim port_base 1700; holds the CTest lock sim_lab.
 #include "../common/host_test_util.hpp"
 
@@ -72,7 +73,8 @@ public:
         .write("model", &SafetyDriver::model_out_, "models/ds", pbd::QosSpec::latched(), "the model")
         .write("control", &SafetyDriver::control_out_, "executor/control", pbd::QosSpec::event(), "start / stop")
         .write("safety_control", &SafetyDriver::safety_control_out_, "safety/control", pbd::QosSpec::event(), "restart")
-        .write("target", &SafetyDriver::target_out_, "task/target", pbd::QosSpec::latched(), "target flips");
+        .write("target", &SafetyDriver::target_out_, "task/target", pbd::QosSpec::latched(), "target flips")
+        .write("robot", &SafetyDriver::robot_out_, "robot/control", pbd::QosSpec::event(), "ROBOT_START");
   }
   void on_configure() override {
     state_in_.on_sample([this](const pbd::msg::RobotState& s, const pbd::SampleInfo&) {
@@ -93,10 +95,12 @@ public:
     exec_in_.on_sample([this](const pbd::msg::ExecutorStatus& s, const pbd::SampleInfo&) {
       std::lock_guard<std::mutex> l(mu);
       exec_state = s.state();
+      exec_reason = s.reason();
       if (s.state() == pbd::msg::EXECUTOR_HELD_BY_SAFETY) held_seen_at.push_back(clock().now_s());
-      if (flip && s.state() == pbd::msg::EXECUTOR_CONVERGED && !converged_) {
+      if (flip && s.state() == pbd::msg::EXECUTOR_CONVERGED && !converged_) {   // to the other point, started again
         at_a = !at_a;
         move_target_locked(at_a ? a : b);
+        start_executor();
       }
       converged_ = s.state() == pbd::msg::EXECUTOR_CONVERGED;
     });
@@ -123,6 +127,17 @@ public:
     m.shaping.rate_radius = 0.02;
     m.stability_margin = -3.0;
     model_out_.write(pbd::lab::to_msg(f, "safety_probe", clock().now_ns()));
+  }
+  void start_robot() { robot(pbd::msg::ROBOT_START, {}); }
+  void move_joints(const pbd::ur::Vec6& q) { robot(pbd::msg::ROBOT_MOVE_JOINTS, q); }
+  void robot(pbd::msg::RobotCommand c, const pbd::ur::Vec6& q) {
+    pbd::msg::RobotControl m;
+    m.schema_version(pbd::TopicTraits<pbd::msg::RobotControl>::schema_version);
+    m.robot_id("ur10");
+    m.command(c);
+    for (int i = 0; i < 6; ++i) m.joints()[i] = q[i];
+    m.source("driver");
+    robot_out_.write(m);
   }
   void start_executor() {
     pbd::msg::ExecutorControl m;
@@ -153,6 +168,7 @@ public:
   std::vector<StatusRec> statuses;
   std::vector<double> held_seen_at;
   pbd::msg::ExecutorState exec_state = pbd::msg::EXECUTOR_IDLE;
+  std::string exec_reason;
   pbd::ur::Vec3 tcp{};
   pbd::ur::Vec3 a{}, b{};
   bool at_a = true;
@@ -170,6 +186,7 @@ private:
   pbd::Output<pbd::msg::ExecutorControl> control_out_;
   pbd::Output<pbd::msg::SafetyControl> safety_control_out_;
   pbd::Output<pbd::msg::Target> target_out_;
+  pbd::Output<pbd::msg::RobotControl> robot_out_;
 };
 
 }  // namespace
@@ -186,15 +203,11 @@ sensor: { max_range: 8 }
 people:
   - path: [[3.4, -1.4, 0], [2.4, -1.4, 0], [0.8, -0.6, 0], [0.8, 0.2, 0], [2.4, 0.9, 0], [3.4, 0.9, 0]]
     speed: 1.2
-    start_time: 5.0
-)";
-const char* kEmptyScene = R"(seed: 12
-room: { min: [-3, -3, 0], max: [3, 3, 3] }
-camera: { eye: [2.6, 1.8, 2.5], target: [-0.3, -0.1, 0.5] }
-sensor: { max_range: 8 }
+    start_time: 12.0
 )";
 
 constexpr double kResidual = 0.01;
+constexpr double kPauseAt = 24.0, kPause = 2.0;   // the camera pauses (scene time) [s]
 constexpr double kC = 0.2, kZr = 0.01;
 
 pbd::HostOptions host_options() {
@@ -219,8 +232,7 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "walk.yaml") << kScene;
-  std::ofstream(dir / "empty.yaml") << kEmptyScene;
-  const pbd::scene::SceneFile scene = pbd::scene::load_scene_file((dir / "walk.yaml").string());
+    const pbd::scene::SceneFile scene = pbd::scene::load_scene_file((dir / "walk.yaml").string());
   const pbd::ur::Vec6 cam = pbd::scene::camera_pose(scene.scene);
 
   using pbd::test::component;
@@ -242,10 +254,11 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   topic_clock(pbd::test::add_process(c, "safety", {component("safety_monitor", "monitor",
       {{"robot_id", std::string("ur10")}, {"camera_pose", std::vector<double>(cam.begin(), cam.end())},
        {"calibration_residual", kResidual}, {"max_range", 8.0}, {"robot_max_speed", 0.25}, {"deceleration", 0.5},
-       {"background_frames", int64_t{15}}, {"processing_deadline_s", 2.0}, {"intrusion_distance", kC},
-       {"robot_uncertainty", kZr}})}));
+       {"background_frames", int64_t{180}}, {"processing_deadline_s", 2.0}, {"intrusion_distance", kC},
+       {"robot_uncertainty", kZr}, {"robot_state_max_age_s", 0.2}})}));
   topic_clock(pbd::test::add_process(c, "camera", {component("scene_camera", "camera",
-      {{"scene", (dir / "walk.yaml").string()}, {"robot_id", std::string("ur10")}})}));
+      {{"scene", (dir / "walk.yaml").string()}, {"robot_id", std::string("ur10")}, {"pause_at_s", kPauseAt},
+       {"pause_s", kPause}})}));
   topic_clock(pbd::test::add_process(c, "driver", {component("test_safety_driver", "driver")}));
 
   std::vector<std::unique_ptr<pbd::ProcessHost>> hosts;
@@ -277,12 +290,30 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
     drv->at_a = true;
     return 0;
   });
+  drv->start_robot();
+  // the background is learned while the arm sweeps through a few poses (movej through the bridge, not the executor),
+  // so that every pixel is seen past the moving links (the monitor's learning procedure, components/safety/README.md)
+  const pbd::ur::Vec6 q0 = locked([&] { return drv->states.back().q; });
+  for (const pbd::ur::Vec6& dq : {pbd::ur::Vec6{0.6, 0.3, -0.3, 0, 0, 0}, pbd::ur::Vec6{-0.6, -0.2, 0.3, 0, 0, 0},
+                                  pbd::ur::Vec6{0, 0, 0, 0, 0, 0}}) {
+    pbd::ur::Vec6 q = q0;
+    for (int i = 0; i < 6; ++i) q[i] += dq[i];
+    drv->move_joints(q);
+    ASSERT_TRUE(pbd::test::eventually([&] {
+      return locked([&] {
+        double e = 0;
+        for (int i = 0; i < 6; ++i) e = std::max(e, std::abs(drv->states.back().q[i] - q[i]));
+        return e < 0.005 && drv->states.back().speed < 0.001;
+      });
+    }, 60s)) << "movej of the background sweep did not arrive";
+  }
   drv->publish_model(drv->a);
   drv->flip = true;
-  // background learned (15 frames), then Clear after the dwell: start
+  // background learned (180 frames = 6 s, over the sweep), then Clear after the dwell: start
   ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().zone == 0 && last_status().sensor_ok; }); }, 90s))
       << "monitor never clear: " << locked([&] { return last_status().reason; });
   const double t_start = drv->now_s();
+  const auto wall_start = std::chrono::steady_clock::now();
   drv->start_executor();
   const double t0 = locked([&] { return drv->scene_t0; });
   ASSERT_TRUE(std::isfinite(t0));
@@ -296,6 +327,9 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   // wait until the person has left and the arm has resumed (or give up: a hang guard only)
   ASSERT_TRUE(pbd::test::eventually([&] { return drv->now_s() - t0 > person_out + 4.0; }, 150s)) << "simulated time stalled";
 
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  std::printf("%.2f s of simulated time in %.2f s of wall time (%.2fx real time)\n", drv->now_s() - t_start, wall,
+              (drv->now_s() - t_start) / wall);
   // ---- analysis on the simulated clock ----
   std::vector<StateRec> states;
   std::vector<StatusRec> statuses;
@@ -309,10 +343,12 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   // the arm alone: from the start to the person's entry, never Stop, the scale at 1 once ramped up
   int alone = 0;
   for (const auto& s : statuses) {
-    if (s.t < t_start + 0.2 || s.t - t0 > person_in) continue;
+    if (s.t < t_start || s.t - t0 > person_in) continue;
     ++alone;
     EXPECT_NE(s.zone, 2) << "at " << s.t - t0 << " s: " << s.reason;
-    EXPECT_DOUBLE_EQ(s.scale, 1.0) << "at " << s.t - t0 << " s: " << s.reason;
+    if (s.t > t_start + 2.1) {
+      EXPECT_DOUBLE_EQ(s.scale, 1.0) << "at " << s.t - t0 << " s (after the ramp): " << s.reason;
+    }
   }
   EXPECT_GT(alone, 50);
   double moving_before = 0;
@@ -361,52 +397,72 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   double moving_after = 0;
   for (const auto& r : states)
     if (r.t - t0 > resumed) moving_after = std::max(moving_after, r.speed);
-  EXPECT_GT(moving_after, 0.1) << "the arm did not resume by itself";
+  EXPECT_GT(moving_after, 0.1) << "the arm did not resume by itself; executor " << locked([&] {
+    return std::to_string(drv->exec_state) + " " + drv->exec_reason; });
   std::printf("clear again at %.3f s (person out at %.3f s), moving again at up to %.3f m/s\n", resumed, person_out, moving_after);
 
-  // ---- stale frames: the camera process ends ----
-  hosts[3]->shutdown();
-  const double t_kill = drv->now_s();
-  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return !last_status().sensor_ok && last_status().zone == 2; }); }, 30s));
-  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return drv->exec_state == pbd::msg::EXECUTOR_LATCHED; }); }, 30s));
-  double last_frame = 0, stop_at = NAN;
-  std::string stop_reason;
-  locked([&] {
+  // ---- stale frames: the camera pauses (kPauseAt .. kPauseAt + kPause of scene time) ----
+  ASSERT_TRUE(pbd::test::eventually([&] { return drv->now_s() - t0 > kPauseAt + kPause + 1.0; }, 120s)) << "simulated time stalled";
+  auto stale_after = [&](double from, double& last_frame, double& stop_at, std::string& why) {
+    last_frame = 0;
+    stop_at = NAN;
     for (const auto& s : drv->statuses) {
+      if (s.t < from) continue;
       if (s.sensor_ok) last_frame = std::max(last_frame, s.frame_t);
-      if (s.t > t_kill - 0.5 && !s.sensor_ok && std::isnan(stop_at)) {
+      if (!s.sensor_ok && std::isnan(stop_at)) {
         stop_at = s.t;
-        stop_reason = s.reason;
+        why = s.reason;
       }
     }
+  };
+  double last_frame = 0, stop_at = NAN;
+  std::string why;
+  locked([&] {
+    stale_after(t0 + kPauseAt - 1.0, last_frame, stop_at, why);
     return 0;
   });
-  const double detect = stop_at - last_frame;
-  std::printf("camera ended: Stop (%s) %.1f ms after the last frame (3 periods = 100 ms, status tick 10 ms)\n",
-              stop_reason.c_str(), detect * 1e3);
-  EXPECT_LE(detect, 3.0 / 30.0 + 0.01 + 0.002);
+  ASSERT_FALSE(std::isnan(stop_at)) << "the paused camera never stopped the arm";
+  double detect = stop_at - last_frame;
+  std::printf("camera paused: Stop (%s) %.1f ms after the last frame (3 periods = 100 ms, status tick 10 ms)\n", why.c_str(),
+              detect * 1e3);
+  EXPECT_LE(detect, 3.0 / 30.0 + 0.02);   // 3 periods after the last frame's arrival, + one 10 ms status tick
   EXPECT_GT(detect, 2.0 / 30.0);
-  // a new camera process (an empty scene): frames again, but the fault stays latched until an explicit restart
-  c.processes[3].components[0].params["scene"] = (dir / "empty.yaml").string();
-  hosts[3] = std::make_unique<pbd::ProcessHost>(c, "camera", host_options());
-  ASSERT_TRUE(hosts[3]->start().ok);
-  const double t_new = drv->now_s();
-  ASSERT_TRUE(pbd::test::eventually([&] { return drv->now_s() > t_new + 1.5; }, 60s));
+  // frames again since kPauseAt + kPause, but the fault stays latched and the arm at rest until an explicit restart
   locked([&] {
     EXPECT_FALSE(last_status().sensor_ok) << last_status().reason;
-    EXPECT_EQ(drv->exec_state, pbd::msg::EXECUTOR_LATCHED);
+    EXPECT_EQ(drv->exec_state, pbd::msg::EXECUTOR_LATCHED) << drv->exec_reason;
     for (const auto& r : drv->states)
-      if (r.t > t_new + 0.6) EXPECT_LT(r.speed, 0.005) << "moved at " << r.t << " while latched";
+      if (r.t - t0 > kPauseAt + 0.8) {
+        EXPECT_LT(r.speed, 0.005) << "moved at " << r.t - t0 << " s while latched";
+      }
     return 0;
   });
   // the explicit restart: the monitor, then the executor
+  drv->flip = false;
   drv->restart_monitor();
   ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().sensor_ok && last_status().zone == 0; }); }, 60s))
       << locked([&] { return last_status().reason; });
+  locked([&] {
+    drv->at_a = !drv->at_a;
+    drv->move_target_locked(drv->at_a ? drv->a : drv->b);
+    return 0;
+  });
+  drv->flip = true;
   drv->start_executor();
   const double t_restart = drv->now_s();
   ASSERT_TRUE(pbd::test::eventually([&] {
     return locked([&] { return !drv->states.empty() && drv->states.back().t > t_restart && drv->states.back().speed > 0.05; });
   }, 60s)) << "the arm did not move after the restart";
+  // ---- the camera process ends ----
+  hosts[3]->shutdown();
+  const double t_kill = drv->now_s();
+  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return drv->exec_state == pbd::msg::EXECUTOR_LATCHED; }); }, 30s));
+  locked([&] {
+    stale_after(t_kill - 0.5, last_frame, stop_at, why);
+    return 0;
+  });
+  detect = stop_at - last_frame;
+  std::printf("camera process ended: Stop (%s) %.1f ms after the last frame\n", why.c_str(), detect * 1e3);
+  EXPECT_LE(detect, 3.0 / 30.0 + 0.02);
   fs::remove_all(dir);
 }

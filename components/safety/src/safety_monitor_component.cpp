@@ -204,6 +204,16 @@ private:
     v.height = static_cast<int>(f.height());
     v.seq = f.seq();
     v.stamp_ns = f.stamp_ns();
+    // A header that cannot be right (seq far beyond the last, a stamp in the future) is refused with a warning: the
+    // core would otherwise take its seq as the newest and ignore every later frame as not fresh.
+    const int64_t now = clock().now_ns();
+    if ((last_seq_ && f.seq() > last_seq_ + 1000000) || f.stamp_ns() > now + 1000000000LL) {
+      if (bad_headers_++ < 5)
+        log().warn(depth_in_.topic() + ": frame refused: seq " + std::to_string(f.seq()) + " (last " + std::to_string(last_seq_) +
+                   "), stamp " + std::to_string((f.stamp_ns() - now) * 1e-9) + " s from now");
+      return;
+    }
+    last_seq_ = f.seq();
     if (!intrinsics_checked_) {
       intrinsics_checked_ = true;
       const Intrinsics& in = monitor_->config().intrinsics;
@@ -269,6 +279,8 @@ private:
   RobotState robot_;
   pbd::msg::SafetyStatus status_;
   int bg_frames_ = 0;
+  uint64_t last_seq_ = 0;
+  uint64_t bad_headers_ = 0;
   bool intrinsics_checked_ = false;
   Fault last_fault_ = Fault::None;
   Zone last_zone_ = Zone::Stop;

@@ -1,7 +1,8 @@
 // The `scene_camera` component (simulated lab): a thin DDS adapter over pbd::scene. It renders the scene of a YAML
 // scene file (pbd/scene/scene_file.hpp) at rate_hz in a fixed-rate loop on the process clock — under `clock: topic`
 // every frame is stepped with the simulator's time, in lockstep — with the arm drawn at the latest joint positions
-// (robot/state, or sim/ground_truth) and the people walking as the file says (scene time 0 = activation). It publishes
+// (robot/state, or sim/ground_truth) and the people walking as the file says (scene time 0 = one period before the
+// first frame, i.e. the activation; device_timestamp = scene time at 10 MHz). It publishes
 // kinect/depth exactly as kinect_camera does (raw 11-bit disparity, seq +1 per frame, stamp_ns = the process clock,
 // the sensor's intrinsics), so a safety monitor cannot tell them apart. The ground truth (person positions,
 // distances) is the same scene file evaluated at the frame's scene time (pbd::scene::person_capsules).
@@ -26,6 +27,8 @@ struct SceneCameraParams {
   double rate_hz = 0;                   // frames per second [Hz] (0: the scene file's rate_hz)
   std::string camera_id;                // DepthFrame.camera_id (empty: the scene file's)
   double stop_after_s = 0;              // stop publishing after this much scene time (a frozen camera) [s] (0: never)
+  double pause_at_s = 0;                // publish nothing from this scene time ... [s] (0: never)
+  double pause_s = 0;                   // ... for this long (a paused camera; seq then continues) [s]
 };
 
 class SceneCamera : public pbd::ComponentWith<SceneCameraParams> {
@@ -41,6 +44,9 @@ public:
         .param("camera_id", &Params::camera_id, "DepthFrame.camera_id (empty: the scene file's camera_id)")
         .param("stop_after_s", &Params::stop_after_s, "s", 0.0, 86400.0,
                "stop publishing after this much scene time, as a frozen camera would (0: never)")
+        .param("pause_at_s", &Params::pause_at_s, "s", 0.0, 86400.0,
+               "publish nothing from this scene time (a paused camera; 0: never) ...")
+        .param("pause_s", &Params::pause_s, "s", 0.0, 86400.0, "... for this long; frames then continue")
         .read("state", &SceneCamera::state_in_, "robot/state", pbd::QosSpec::state_stream(), "joint positions of the arm")
         .inline_delivery()
         .read("ground_truth", &SceneCamera::truth_in_, "sim/ground_truth", pbd::QosSpec::state_stream(),
@@ -84,7 +90,7 @@ public:
   }
 
   void on_activate() override {
-    t0_ns_ = clock().now_ns();
+    t0_ns_ = -1;   // set at the first frame: under a topic clock the time is known once the loop runs
     stopped_ = false;
     loop_ = ctx().loop(std::chrono::nanoseconds(static_cast<int64_t>(std::llround(1e9 / rate_hz_))), [this] { tick(); });
   }
@@ -93,12 +99,20 @@ public:
 private:
   void tick() {
     const int64_t now = clock().now_ns();
+    const int64_t period_ns = static_cast<int64_t>(std::llround(1e9 / rate_hz_));
+    if (t0_ns_ < 0) t0_ns_ = now - period_ns;   // scene time 0 = one period before the first frame (the activation)
     const double t = (now - t0_ns_) * 1e-9;
     if (params().stop_after_s > 0 && t > params().stop_after_s) {
       if (!stopped_) log().warn("stop_after_s " + std::to_string(params().stop_after_s) + " s reached: no more frames");
       stopped_ = true;
       return;
     }
+    if (params().pause_at_s > 0 && t >= params().pause_at_s && t < params().pause_at_s + params().pause_s) {
+      if (!paused_) log().warn("paused for " + std::to_string(params().pause_s) + " s: no frames");
+      paused_ = true;
+      return;
+    }
+    paused_ = false;
     {
       std::lock_guard<std::mutex> l(mu_);
       file_.scene.robot.q = q_;
@@ -107,7 +121,7 @@ private:
     renderer_->render(file_.scene, t, file_.seed, seq_, frame_.depth().data());
     frame_.seq(seq_);
     frame_.stamp_ns(now);
-    frame_.device_timestamp(static_cast<uint32_t>(std::llround(t * 1e7)));   // a 10 MHz device clock
+    frame_.device_timestamp(static_cast<uint32_t>(static_cast<uint64_t>(std::llround(t * 1e7)) & 0xffffffffu));   // scene time on a 10 MHz device clock
     depth_out_.write(frame_);
   }
 
@@ -123,6 +137,7 @@ private:
   int64_t t0_ns_ = 0;
   uint64_t seq_ = 0;
   bool stopped_ = false;
+  bool paused_ = false;
   pbd::TimerId loop_ = 0;
 };
 
