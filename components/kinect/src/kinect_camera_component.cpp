@@ -17,6 +17,18 @@
 
 namespace pbd::kinect {
 
+/// The status as the component reports it (the enumerator's name).
+inline const char* status_word(Status s) {
+  switch (s) {
+    case Status::Stopped: return "Stopped";
+    case Status::Streaming: return "Streaming";
+    case Status::NoFrames: return "NoFrames";
+    case Status::DeviceAbsent: return "DeviceAbsent";
+    case Status::Ended: return "Ended";
+  }
+  return "?";
+}
+
 struct KinectCameraParams {
   int64_t device_index = 0;         // libfreenect device index
   std::string camera_id = "kinect"; // DepthFrame.camera_id (instance key)
@@ -56,8 +68,9 @@ public:
   }
 
   void on_activate() override {
+    first_written_ = false;
     last_ = source_->start([this](const DepthFrame& f) { on_frame(f); });
-    log().info(std::string("device ") + std::to_string(params().device_index) + ": " + status_name(last_) + " (" +
+    log().info(std::string("device ") + std::to_string(params().device_index) + ": " + status_word(last_) + " (" +
                source_->status_text() + ")");
     if (last_ == Status::DeviceAbsent) {
       const std::string why = source_->status_text();
@@ -86,7 +99,13 @@ private:
     frame_.width(static_cast<uint32_t>(f.width));
     frame_.height(static_cast<uint32_t>(f.height));
     frame_.depth().assign(f.depth, f.depth + static_cast<size_t>(f.width) * f.height);
-    depth_out_.write(frame_);
+    const pbd::WriteResult r = depth_out_.write(frame_);
+    if (r == pbd::WriteResult::Ok && !first_written_) {
+      first_written_ = true;
+      log().info("first frame published: seq " + std::to_string(f.seq) + ", device timestamp " + std::to_string(f.device_timestamp));
+    } else if (r == pbd::WriteResult::NotActive && f.seq == 1) {
+      log().info("frame 1 arrived before the activation completed: not published");
+    }
   }
 
   void check() {
@@ -95,14 +114,14 @@ private:
     last_ = s;
     const std::string text = source_->status_text();
     if (s == Status::Ended || s == Status::DeviceAbsent) {
-      log().error(std::string(status_name(s)) + ": " + text + " (" + std::to_string(source_->frames()) + " frames)");
-      ctx().fail(std::string(status_name(s)) + ": " + text);
+      log().error(std::string(status_word(s)) + ": " + text + " (" + std::to_string(source_->frames()) + " frames)");
+      ctx().fail(std::string(status_word(s)) + ": " + text);
       return;
     }
     if (s == Status::NoFrames)
       log().warn(std::string("NoFrames: ") + text);
     else
-      log().info(std::string(status_name(s)) + ": " + text);
+      log().info(std::string(status_word(s)) + ": " + text);
   }
 
   pbd::Output<pbd::msg::DepthFrame> depth_out_;
@@ -110,6 +129,7 @@ private:
   std::mutex mu_;
   pbd::msg::DepthFrame frame_;   // reused: no allocation per frame once its depth has grown
   Status last_ = Status::Stopped;
+  bool first_written_ = false;
   pbd::TimerId timer_ = 0;
 };
 

@@ -204,10 +204,10 @@ private:
     v.height = static_cast<int>(f.height());
     v.seq = f.seq();
     v.stamp_ns = f.stamp_ns();
-    // A header that cannot be right (seq far beyond the last, a stamp in the future) is refused with a warning: the
+    // A header that cannot be right (seq far beyond the last or beyond 2^32 — 4.5 years at 30 Hz —, a stamp in the future) is refused with a warning: the
     // core would otherwise take its seq as the newest and ignore every later frame as not fresh.
     const int64_t now = clock().now_ns();
-    if ((last_seq_ && f.seq() > last_seq_ + 1000000) || f.stamp_ns() > now + 1000000000LL) {
+    if ((last_seq_ && f.seq() > last_seq_ + 1000000) || f.seq() > (1ULL << 32) || f.stamp_ns() > now + 1000000000LL) {
       if (bad_headers_++ < 5)
         log().warn(depth_in_.topic() + ": frame refused: seq " + std::to_string(f.seq()) + " (last " + std::to_string(last_seq_) +
                    "), stamp " + std::to_string((f.stamp_ns() - now) * 1e-9) + " s from now");
