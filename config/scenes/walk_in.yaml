@@ -1,4 +1,4 @@
-# A person walks into the UR10's workcell, up to about 0.9 m from the base, and out again (issue 10 item 2).
+# A person walks into the UR10's workcell, past the arm at 0.8 m from its base, and out again (issue 10 item 2).
 # Used by config/compositions/sim_lab_safety.yaml (scene_camera) and `pbd scene`:
 #   pbd scene config/scenes/walk_in.yaml -o walk_in_dump          # a fakenect dump folder
 #   fakenect walk_in_dump pbd launch my_kinect.yaml                # replayed through libfreenect by kinect_camera
@@ -16,9 +16,10 @@ camera: { eye: [2.6, 1.8, 2.5], target: [-0.3, -0.1, 0.5] }  # a Kinect high in 
 sensor: { min_range: 0.5, max_range: 8, noise: 1.4e-3, dropout: 0.002, shadows: true }
 robot: { model: ur10, q: [0, -1.5708, 1.5708, -1.5708, -1.5708, 0] }
 people:
-  # Outside the room (behind the wall at x = 3) until start_time, then in through a door, close to the arm,
-  # and out again at 1.2 m/s.
-  - path: [[3.4, -1.2, 0], [2.4, -1.2, 0], [1.1, -0.3, 0], [2.4, 0.8, 0], [3.4, 0.8, 0]]
+  # Outside the room (behind the wall at x = 3) until start_time, then in through a door, along the arm at 0.8 m
+  # from its base, and out again at 1.2 m/s. start_time 29 s: in sim_lab_safety.yaml the monitor has learned the
+  # background by 10 s (nobody in view until then) and the lab runner executes from its new starts at about 25-45 s.
+  - path: [[3.4, -1.4, 0], [2.4, -1.4, 0], [0.8, -0.6, 0], [0.8, 0.2, 0], [2.4, 0.9, 0], [3.4, 0.9, 0]]
     speed: 1.2
-    start_time: 4.0
+    start_time: 29.0
     height: 1.75

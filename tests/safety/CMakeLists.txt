@@ -18,17 +18,18 @@ else()
   target_compile_definitions(pbd_test_safety_kinect PRIVATE PBD_HAVE_FREENECT=0)
 endif()
 
-# The components over DDS (issue 10 items 1-4, 6): kinect_camera replaying a pbd::scene dump through libfreenect's
+# The components over DDS and `pbd scene` (issue 10 items 1-4, 6): kinect_camera replaying a pbd::scene dump through libfreenect's
 # fakenect (domain 26; skipped with the reason without libfreenect), and the closed loop in lockstep with the
 # simulated UR10: scene_camera + safety_monitor (own processes) + executor (domain 25, ursim port_base 1700). They
 # hold the CTest lock sim_lab (one lockstep lab at a time).
 if(PBD_WITH_FRAMEWORK)
-  pbd_add_gtest(safety_lab_tests test_safety_lab.cpp test_kinect_camera.cpp
+  pbd_add_gtest(safety_lab_tests test_safety_lab.cpp test_kinect_camera.cpp test_scene_cli.cpp
     LIBS pbd::components_builtin pbd::runtime pbd::lab_msgs pbd::scene_file LABELS safety PROPERTIES RESOURCE_LOCK sim_lab)
+  target_compile_definitions(safety_lab_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>" PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(safety_lab_tests pbd)
   if(TARGET pbd_kinect)
     target_compile_definitions(safety_lab_tests PRIVATE PBD_HAVE_FREENECT=1 PBD_FAKENECT="${PBD_FAKENECT}"
-      PBD_FAKENECT_LIBDIR="${PBD_FAKENECT_LIBDIR}" PBD_CLI="$<TARGET_FILE:pbd>")
-    add_dependencies(safety_lab_tests pbd)
+      PBD_FAKENECT_LIBDIR="${PBD_FAKENECT_LIBDIR}")
   else()
     target_compile_definitions(safety_lab_tests PRIVATE PBD_HAVE_FREENECT=0)
   endif()

@@ -117,6 +117,10 @@ private:
       std::lock_guard<std::mutex> l(mu_);
       file_.scene.robot.q = q_;
     }
+    if (t >= next_log_s_) {   // a low-rate clock line: what scene time a log line happened at
+      next_log_s_ += 10.0;
+      log().info("scene time " + std::to_string(static_cast<int>(t)) + " s, frame " + std::to_string(seq_ + 1));
+    }
     ++seq_;
     renderer_->render(file_.scene, t, file_.seed, seq_, frame_.depth().data());
     frame_.seq(seq_);
@@ -138,6 +142,7 @@ private:
   uint64_t seq_ = 0;
   bool stopped_ = false;
   bool paused_ = false;
+  double next_log_s_ = 0;
   pbd::TimerId loop_ = 0;
 };
 

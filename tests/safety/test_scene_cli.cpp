@@ -1,0 +1,88 @@
+// `pbd scene` end to end (issue 10 item 2): a scene file -> a fakenect dump whose frames are exactly what
+// pbd::scene renders for that file (read back with read_fakenect_dump), the camera pose for the monitor, and bad
+// files refused with exit 1 naming the file, line and key. No DDS.
+#include <pbd/scene/dump.hpp>
+#include <pbd/scene/scene_file.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+int run(const std::string& cmd, std::string& out) {
+  out.clear();
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return -1;
+  char buf[512];
+  while (fgets(buf, sizeof buf, p)) out += buf;
+  const int st = pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+}  // namespace
+
+TEST(SceneCli, WritesTheDumpTheLibraryRendersPrintsThePoseAndNamesBadKeys) {
+  const fs::path dir = fs::temp_directory_path() / ("pbd_scene_cli_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string file = std::string(PBD_SOURCE_DIR) + "/config/scenes/walk_in.yaml";
+  std::string out;
+  ASSERT_EQ(run(std::string(PBD_CLI) + " scene " + file + " -o " + (dir / "dump").string() + " --duration 0.2", out), 0) << out;
+  const auto frames = pbd::scene::read_fakenect_dump((dir / "dump").string());
+  ASSERT_EQ(frames.size(), 6u) << out;   // 0.2 s at 30 Hz
+  const pbd::scene::SceneFile f = pbd::scene::load_scene_file(file);
+  pbd::scene::Renderer r(f.scene.sensor);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_EQ(frames[k].depth, r.render(f.scene, k / f.rate_hz, f.seed, k + 1)) << "frame " << k;
+    EXPECT_NEAR(frames[k].walltime, 1.0 + k / f.rate_hz, 1e-6);
+  }
+  ASSERT_EQ(run(std::string(PBD_CLI) + " scene " + file + " --camera-pose", out), 0) << out;
+  EXPECT_EQ(out.rfind("camera_pose: [2.600000, 1.800000, 2.500000, ", 0), 0u) << out;
+  std::ofstream(dir / "bad.yaml") << "seed: 1\ncamera: { eye: [1, 1, 1], target: [0, 0, 0] }\npeople:\n  - { path: [[1, 1, 0]], speed: -1 }\n";
+  EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + (dir / "bad.yaml").string() + " -o " + (dir / "x").string(), out), 1);
+  EXPECT_NE(out.find("bad.yaml:4: key `people[0].speed`: value -1 is below the minimum 0.01"), std::string::npos) << out;
+  std::ofstream(dir / "bad2.yaml") << "seed: 1\ncamera: { eye: [1, 1, 1], target: [0, 0, 0] }\nroom: { mn: [0, 0, 0] }\n";
+  EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + (dir / "bad2.yaml").string() + " -o " + (dir / "x").string(), out), 1);
+  EXPECT_NE(out.find("bad2.yaml:3: key `room.mn`: unknown key (known: min, max)"), std::string::npos) << out;
+  std::ofstream(dir / "bad3.yaml") << "seed: 1\n";
+  EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + (dir / "bad3.yaml").string() + " --camera-pose", out), 1);
+  EXPECT_NE(out.find("key `camera`: missing"), std::string::npos) << out;
+  EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + file, out), 2) << out;   // no action: usage
+  fs::remove_all(dir);
+}
+
+#include <pbd/composition_loader.hpp>
+
+// config/compositions/sim_lab_safety.yaml (what `tools/run config/compositions/sim_lab_safety.yaml` runs) loads and
+// validates: the monitor in a process of its own, the camera rendering the example scene in lockstep, the executor
+// requiring a safety status, and the monitor's camera_pose equal to the scene's camera (`pbd scene --camera-pose`).
+TEST(SimLabSafety, TheCompositionHasTheMonitorInItsOwnProcessAndTheScenesCameraPose) {
+  const pbd::Composition c = pbd::load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab_safety.yaml");
+  const pbd::ComponentInstance* monitor = nullptr;
+  const pbd::ComponentInstance* executor = nullptr;
+  for (const auto& p : c.processes)
+    for (const auto& i : p.components) {
+      if (i.type == "safety_monitor") {
+        monitor = &i;
+        EXPECT_EQ(p.components.size(), 1u) << "the monitor shares its process";
+        EXPECT_EQ(p.clock.kind, pbd::ClockKind::Topic);
+      }
+      if (i.type == "scene_camera") {
+        EXPECT_EQ(p.clock.kind, pbd::ClockKind::Topic);
+      }
+      if (i.type == "ds_policy_executor") executor = &i;
+    }
+  ASSERT_NE(monitor, nullptr);
+  ASSERT_NE(executor, nullptr);
+  EXPECT_TRUE(std::get<bool>(executor->params.at("safety_required")));
+  const auto pose = std::get<std::vector<double>>(monitor->params.at("camera_pose"));
+  const auto want = pbd::scene::camera_pose(pbd::scene::load_scene_file(std::string(PBD_SOURCE_DIR) + "/config/scenes/walk_in.yaml").scene);
+  ASSERT_EQ(pose.size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(pose[i], want[i], 1e-5) << i;
+}
