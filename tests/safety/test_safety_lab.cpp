@@ -365,6 +365,10 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
       EXPECT_TRUE(s.sensor_ok) << s.reason;
     }
   }
+  int hidden_stops = 0;   // Stop decided by the space hidden behind the person (occlusion counts as occupied)
+  for (const auto& s : statuses)
+    if (s.zone == 2 && s.sensor_ok && s.reason.find("hidden space") != std::string::npos) ++hidden_stops;
+  std::printf("Stop statuses decided by hidden space behind the person: %d\n", hidden_stops);
   ASSERT_FALSE(std::isnan(first_slow)) << "never slowed";
   ASSERT_FALSE(std::isnan(first_stop)) << "never stopped";
   EXPECT_LT(first_slow, first_stop);

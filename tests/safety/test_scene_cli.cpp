@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <map>
+#include <vector>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -85,4 +87,31 @@ TEST(SimLabSafety, TheCompositionHasTheMonitorInItsOwnProcessAndTheScenesCameraP
   const auto want = pbd::scene::camera_pose(pbd::scene::load_scene_file(std::string(PBD_SOURCE_DIR) + "/config/scenes/walk_in.yaml").scene);
   ASSERT_EQ(pose.size(), 6u);
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(pose[i], want[i], 1e-5) << i;
+}
+
+#include "../common/host_test_util.hpp"
+
+// The monitor's calibration is required: no camera_pose, or no / a zero calibration_residual, fails the configuration
+// with the parameter named (Z_d is never silently 0). DDS domain 30.
+TEST(SafetyMonitorComponent, RefusesAMissingCalibrationNamingTheParameter) {
+  const std::vector<double> pose{2.6, 1.8, 2.5, -1.13, -2.09, 1.21};
+  struct Case {
+    std::map<std::string, pbd::ParamValue> params;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {{{"calibration_residual", 0.01}}, "camera_pose"},
+      {{{"camera_pose", pose}}, "calibration_residual"},
+      {{{"camera_pose", pose}, {"calibration_residual", 0.0}}, "calibration_residual"},
+  };
+  for (const auto& k : cases) {
+    pbd::Composition c = pbd::test::local_composition("monitor_config", 30);
+    pbd::test::add_process(c, "safety", {pbd::test::component("safety_monitor", "monitor", k.params)}).on_component_error =
+        pbd::ErrorPolicy::Stay;
+    pbd::ProcessHost host(c, "safety", pbd::test::quiet_host_options());
+    const pbd::StartReport r = host.start();
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.str().find("parameter `" + k.expect + "`"), std::string::npos) << r.str();
+    host.shutdown();
+  }
 }
