@@ -72,6 +72,7 @@ struct LabRunnerParams {
   std::string report_dir;
   bool exit_when_done = false;
   bool hold_last = false;
+  double wait_for_restart_s = 0;
 };
 
 class LabRunner : public pbd::ComponentWith<LabRunnerParams> {
@@ -88,6 +89,9 @@ public:
         .param("run_timeout_s", &Params::run_timeout_s, "s", 1.0, 600.0, "one execution may take this long")
         .param("settle_s", &Params::settle_s, "s", 0.0, 10.0, "after CONVERGED, the final error is measured this much later")
         .param("report_dir", &Params::report_dir, "report.md, report.csv and sim_lab.png go here (empty: log only)")
+        .param("wait_for_restart_s", &Params::wait_for_restart_s, "s", 0.0, 600.0,
+               "a stopped execution (stale input, latched) waits this long for an operator's restart (a perturbation "
+               "schedule) before it counts as failed; 0: it fails at once")
         .param("hold_last", &Params::hold_last, "leave the executor holding the target after the last start (benchmarks)")
         .param("exit_when_done", &Params::exit_when_done,
                "when the report is written, end this process: exit code 0 if every execution converged, else 1")
@@ -224,6 +228,7 @@ private:
           current_.joint_path.clear();
           executor(pbd::msg::EXECUTOR_START);
           status_seen_ = false;
+          stopped_since_ = -1;
           run_start_ = now();
           enter(Phase::Run);
         }
@@ -234,6 +239,13 @@ private:
             current_.converged = true;
             current_.time_to_converge_s = now() - run_start_;
             enter(Phase::Final);   // the final error is measured once the commanded ramp-down has settled
+            return;
+          }
+          const bool stopped = status_.state() == pbd::msg::EXECUTOR_LATCHED || status_.state() == pbd::msg::EXECUTOR_STALE_INPUT;
+          if (!stopped) stopped_since_ = -1;
+          if (stopped && p.wait_for_restart_s > 0) {   // an operator (the perturbation injector) may start it again
+            if (stopped_since_ < 0) stopped_since_ = now();
+            if (now() - stopped_since_ > p.wait_for_restart_s) finish_run("executor: " + status_.reason() + " (not restarted)");
             return;
           }
           if (status_.state() == pbd::msg::EXECUTOR_LATCHED || status_.state() == pbd::msg::EXECUTOR_ERROR ||
@@ -493,7 +505,7 @@ private:
   pbd::msg::RobotState state_;
   pbd::msg::ExecutorStatus status_;
   bool have_state_ = false, have_model_ = false, status_seen_ = false;
-  double status_stamp_ = 0, run_start_ = 0, t0_ = 0;
+  double status_stamp_ = 0, run_start_ = 0, t0_ = 0, stopped_since_ = -1;
   pbd::seds::ModelFile model_;
   std::chrono::steady_clock::time_point model_wall_{}, last_demo_wall_{};
   double model_sim_ = 0, last_demo_sim_ = 0;

@@ -55,7 +55,7 @@ void UrSim::declare(pbd::Declare<UrSim>& d) {
             "a simulated person's hand on the tool (pull twist) and the teach button")
       .when_inactive()
       .read("perturbation", &UrSim::perturbation_in_, "perturbation/events", pbd::QosSpec::event(),
-            "PUSH perturbations for this robot displace the tool")
+            "PUSH perturbations for this robot displace the tool (displacement at once, velocity for duration_s)")
       .when_inactive()
       .write("ground_truth", &UrSim::truth_out_, "sim/ground_truth", pbd::QosSpec::state_stream(),
              "exact joint state, command and stops after every control step")
@@ -109,12 +109,19 @@ void UrSim::on_configure() {
   perturbation_in_.on_sample([this](const pbd::msg::Perturbation& e, const pbd::SampleInfo&) {
     if (e.kind() != pbd::msg::PERTURB_PUSH || (!e.robot_id().empty() && e.robot_id() != params().robot_id)) return;
     const Vec3 d{e.displacement().x(), e.displacement().y(), e.displacement().z()};
-    if (!std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2])) {
-      log().warn("perturbation " + std::to_string(e.id()) + " refused: non-finite displacement");
+    const Vec3 v{e.velocity().x(), e.velocity().y(), e.velocity().z()};
+    if (!std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2]) || !std::isfinite(v[0]) ||
+        !std::isfinite(v[1]) || !std::isfinite(v[2]) || !std::isfinite(e.duration_s()) || e.duration_s() < 0 ||
+        e.duration_s() > 60) {
+      log().warn("perturbation " + std::to_string(e.id()) + " refused: non-finite displacement or velocity, or a duration_s outside [0, 60] s");
       return;
     }
     std::lock_guard<std::mutex> l(mu_);
-    if (pushes_.size() < 64) pushes_.push_back(d);
+    if (pushes_.size() < 64 && (d[0] != 0 || d[1] != 0 || d[2] != 0)) pushes_.push_back(d);
+    if ((v[0] != 0 || v[1] != 0 || v[2] != 0) && e.duration_s() > 0) {   // a force: the velocity for duration_s
+      force_velocity_ = v;
+      force_steps_ = static_cast<int64_t>(std::llround(e.duration_s() / ctl_->period()));
+    }
   });
   start();
   log().info(std::string(p.model == "ur10e" ? "UR10e (e-Series, 500 Hz)" : "UR10 (CB3, 125 Hz)") + " simulated on " +
@@ -194,6 +201,12 @@ void UrSim::run() {
         pushes_applied_.fetch_add(1, std::memory_order_relaxed);
       }
       pushes_.clear();
+      if (force_steps_ > 0) {   // a force push: velocity · period each step for its duration
+        --force_steps_;
+        const double dt = ctl_->period();
+        ctl_->push({force_velocity_[0] * dt, force_velocity_[1] * dt, force_velocity_[2] * dt});
+        if (force_steps_ == 0) pushes_applied_.fetch_add(1, std::memory_order_relaxed);
+      }
     }
     server_->step_once();
     const bool measuring = latency_ != nullptr;

@@ -118,6 +118,8 @@ private:
   bool teach_button_ = false;
   bool hand_dirty_ = false;
   std::vector<Vec3> pushes_;
+  Vec3 force_velocity_{};               // a force push: this velocity [m/s] is added to the tool ...
+  int64_t force_steps_ = 0;             // ... for this many more control steps
   Ports ports_{};
 
   // Written by the simulation thread only.
