@@ -36,14 +36,16 @@ void Injector::begin(int64_t now_ns) {
   running_ = converged_ = ever_converged_ = error_ = ran_before_restart_ = restart_pending_ = false;
   jumped_ = false;
   run_start_ns_ = converged_ns_ = stop_ns_ = restart_ns_ = restart_due_ns_ = 0;
-  max_dev_ = 0;
+  max_dev_ = max_dev_base_ = 0;
   have_dev_ = false;
+  path_.clear();
   due_ = schedule_.for_execution(n_ - 1);
   fired_.clear();
   stop_event_ = nullptr;
   wait_path_.clear();
   stops_ = restarts_ = 0;
   last_effect_end_ns_ = 0;
+  min_sep_ = speed_at_min_ = ExecutionResult::kNaN;
   (void)now_ns;
 }
 
@@ -57,11 +59,28 @@ void Injector::end(int64_t now_ns, bool stopped_after_converging) {
   for (const Event* e : due_) r.not_fired.push_back(e->name);
   r.converged = converged_;
   r.stable = converged_ && !error_;
+  r.min_separation_m = min_sep_;
+  r.speed_at_closest_mps = speed_at_min_;
   r.stops = stops_;
   r.restarts = restarts_;
   if (running_ && ever_converged_) r.time_to_converge_s = secs(converged_ns_ - run_start_ns_);
-  const int64_t from = restarts_ > 0 ? restart_ns_ : last_effect_end_ns_;
+  int64_t from = restarts_ > 0 ? restart_ns_ : last_effect_end_ns_;
+  if (!fired_.empty() && converged_ && converged_ns_ < from) {   // it lasted until convergence: from its onset
+    from = fired_.back().at_ns;
+    for (const Fired& f : fired_) from = std::min(from, f.at_ns);
+    if (restarts_ > 0) from = restart_ns_;
+  }
   if (!fired_.empty() && converged_ && converged_ns_ >= from) r.time_to_reconverge_s = secs(converged_ns_ - from);
+  if (!baseline_.empty() && !path_.empty()) {
+    double mx = 0;
+    for (const Vec3& x : path_) {
+      double best = std::numeric_limits<double>::infinity();
+      for (const Vec3& b : baseline_) best = std::min(best, dist(x, b));
+      mx = std::max(mx, best);
+    }
+    r.max_deviation_baseline_m = mx;
+  }
+  if (baseline_.empty() && fired_.empty() && due_.empty() && converged_ && !error_) baseline_ = path_;
   if (have_dev_ && !demos_.empty()) r.max_deviation_m = max_dev_;
   if (stopped_after_converging && have_tcp_ && have_target_) r.final_error_m = dist(tcp_, status_target_);
 
@@ -106,6 +125,12 @@ void Injector::end(int64_t now_ns, bool stopped_after_converging) {
   r.as_expected = why.empty();
   r.verdict = why.empty() ? "as expected" : why;
   results_.push_back(std::move(r));
+  {
+    Action a;
+    a.type = Action::Type::EndExecution;
+    a.execution = n_ - 1;
+    pending_.push_back(a);
+  }
   if (jumped_) {
     Action a;
     a.type = Action::Type::RestoreTarget;
@@ -168,15 +193,26 @@ void Injector::on_status(int64_t now_ns, ExecState s, const std::vector<double>&
       error_ = true;
       converged_ = false;
       break;
-    case ExecState::Idle:
-      if (prev == ExecState::Converged || (converged_ && prev != ExecState::Idle)) end(now_ns, true);
+    case ExecState::Idle:   // stopped by request (after converging, or given up): the execution is over
+      if (prev != ExecState::Idle) end(now_ns, prev == ExecState::Converged || converged_);
       break;
     case ExecState::Checking:
       break;
   }
 }
 
+void Injector::on_separation(int64_t now_ns, double d) {
+  (void)now_ns;
+  if (!active_ || !running_ || std::isnan(d)) return;
+  if (std::isnan(min_sep_) || d < min_sep_) {
+    min_sep_ = d;
+    speed_at_min_ = speed_;
+  }
+}
+
 void Injector::on_tcp(int64_t now_ns, const Vec3& tcp) {
+  if (have_tcp_ && now_ns > tcp_ns_) speed_ = dist(tcp, tcp_) / secs(now_ns - tcp_ns_);
+  tcp_ns_ = now_ns;
   tcp_ = tcp;
   have_tcp_ = true;
   if (!active_ || !running_) return;
@@ -184,6 +220,7 @@ void Injector::on_tcp(int64_t now_ns, const Vec3& tcp) {
     max_dev_ = std::max(max_dev_, deviation(tcp));
     have_dev_ = true;
   }
+  if (path_.size() < 100000) path_.push_back(tcp);
   if (stop_event_ && restarts_ == 0 && now_ns >= stop_ns_) wait_path_.emplace_back(now_ns, tcp);
 }
 
@@ -244,13 +281,16 @@ std::string num(const char* f, double v) {
 std::string results_markdown(const std::vector<ExecutionResult>& rs) {
   std::ostringstream o;
   o << "| execution | scenario | stayed stable | as expected | time to converge [s] | time to re-converge [s] | "
-       "largest deviation from the demos [mm] | final error [mm] | stops / restarts |\n"
-    << "|---|---|---|---|---|---|---|---|---|\n";
+       "largest deviation from the demos [mm] | from the baseline path [mm] | final error [mm] | stops / restarts | min separation [m] | "
+       "speed when closest [m/s] |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const ExecutionResult& r : rs) {
     o << "| " << r.execution << " | " << r.scenario << " | " << (r.stable ? "yes" : "no") << " | "
       << (r.as_expected ? "yes" : "no: " + r.verdict) << " | " << num("%.2f", r.time_to_converge_s) << " | "
-      << num("%.2f", r.time_to_reconverge_s) << " | " << num("%.1f", 1000 * r.max_deviation_m) << " | "
-      << num("%.3f", 1000 * r.final_error_m) << " | " << r.stops << " / " << r.restarts << " |\n";
+      << num("%.2f", r.time_to_reconverge_s) << " | " << num("%.1f", 1000 * r.max_deviation_m) << " | " << num("%.1f", 1000 * r.max_deviation_baseline_m) << " | "
+      << num("%.3f", 1000 * r.final_error_m) << " | " << r.stops << " / " << r.restarts << " | "
+      << (std::isinf(r.min_separation_m) ? std::string("nobody") : num("%.3f", r.min_separation_m)) << " | "
+      << num("%.3f", r.speed_at_closest_mps) << " |\n";
   }
   return o.str();
 }
@@ -258,11 +298,14 @@ std::string results_markdown(const std::vector<ExecutionResult>& rs) {
 std::string results_csv(const std::vector<ExecutionResult>& rs) {
   std::ostringstream o;
   o << "execution,scenario,converged,stable,as_expected,time_to_converge_s,time_to_reconverge_s,max_deviation_m,"
-       "final_error_m,stopped_motion_m,stops,restarts,verdict\n";
+       "max_deviation_baseline_m,"
+       "final_error_m,stopped_motion_m,stops,restarts,min_separation_m,speed_at_closest_mps,verdict\n";
   for (const ExecutionResult& r : rs) {
     o << r.execution << "," << r.scenario << "," << r.converged << "," << r.stable << "," << r.as_expected << ","
-      << r.time_to_converge_s << "," << r.time_to_reconverge_s << "," << r.max_deviation_m << "," << r.final_error_m << ","
-      << r.stopped_motion_m << "," << r.stops << "," << r.restarts << "," << r.verdict << "\n";
+      << r.time_to_converge_s << "," << r.time_to_reconverge_s << "," << r.max_deviation_m << ","
+      << r.max_deviation_baseline_m << "," << r.final_error_m << ","
+      << r.stopped_motion_m << "," << r.stops << "," << r.restarts << "," << r.min_separation_m << ","
+      << r.speed_at_closest_mps << "," << r.verdict << "\n";
   }
   return o.str();
 }

@@ -12,6 +12,7 @@
 #include <pbd/msg/Demonstration.h>
 #include <pbd/msg/Execution.h>
 #include <pbd/msg/Robot.h>
+#include <pbd/msg/Sensing.h>
 #include <pbd/perturb/injector.hpp>
 #include <pbd/perturb/relay.hpp>
 #include <pbd/raw.hpp>
@@ -103,6 +104,8 @@ public:
               "the TCP (progress toward the target, the path), as the robot sends it")
         .read("demos", &PerturbationInjector::demos_in_, "demos/raw", pbd::QosSpec::latched(),
               "the demonstrations (deviation of the path)")
+        .read("safety", &PerturbationInjector::safety_in_, "safety/status", pbd::QosSpec::state_stream(),
+              "a safety monitor's separation, if there is one (person scenarios: minimum separation, speed when closest)")
         .write("events", &PerturbationInjector::events_out_, "perturbation/events", pbd::QosSpec::event(),
                "every injected perturbation (the simulator applies the pushes)")
         .write("target", &PerturbationInjector::target_out_, "task/target", pbd::QosSpec::latched(),
@@ -137,6 +140,11 @@ public:
       const auto& x = s.tcp_pose().position();
       std::lock_guard<std::mutex> l(mu_);
       core_->on_tcp(clock().now_ns(), {x.x(), x.y(), x.z()});
+    });
+    safety_in_.on_sample([this](const pbd::msg::SafetyStatus& s, const pbd::SampleInfo&) {
+      if (!s.robot_id().empty() && s.robot_id() != params().robot_id) return;
+      std::lock_guard<std::mutex> l(mu_);
+      core_->on_separation(clock().now_ns(), s.min_distance());
     });
     demos_in_.on_sample([this](const pbd::msg::Demonstration& m, const pbd::SampleInfo&) {
       if (m.dim() != 3) return;
@@ -297,6 +305,12 @@ private:
         log().info("execution " + std::to_string(a.execution) + ": the operator starts the executor again");
         break;
       }
+      case Action::Type::EndExecution:
+        for (auto& r : relays_) {
+          std::lock_guard<std::mutex> l(r->mu);
+          r->policy.clear();
+        }
+        break;
       case Action::Type::RestoreTarget:
         write_target(a.target);
         log().info("execution " + std::to_string(a.execution) + " ended: the original target restored");
@@ -339,6 +353,7 @@ private:
   pbd::Input<pbd::msg::ExecutorStatus> status_in_;
   pbd::Input<pbd::msg::RobotState> state_in_;
   pbd::Input<pbd::msg::Demonstration> demos_in_;
+  pbd::Input<pbd::msg::SafetyStatus> safety_in_;
   pbd::Output<pbd::msg::Perturbation> events_out_;
   pbd::Output<pbd::msg::Target> target_out_;
   pbd::Output<pbd::msg::ExecutorControl> control_out_;

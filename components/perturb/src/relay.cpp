@@ -6,18 +6,19 @@
 
 namespace pbd::perturb {
 
-void RelayPolicy::activate(const Event& e, int64_t now_ns) {
+void RelayPolicy::activate(const Event& e, int64_t from_ns) {
   kind_ = e.kind;
   delay_s_ = e.delay_s;
   jitter_s_ = e.jitter_s;
   probability_ = e.probability;
-  until_ns_ = now_ns + static_cast<int64_t>(std::llround(e.duration_s * 1e9));
+  from_ns_ = from_ns;
+  until_ns_ = from_ns + static_cast<int64_t>(std::llround(e.duration_s * 1e9));
   rng_.seed(e.seed);
 }
 
 Decision RelayPolicy::arrive(int64_t now_ns) {
   Decision d;
-  if (now_ns >= until_ns_) {   // nothing active: at once, unless earlier samples are still held
+  if (!active(now_ns)) {   // nothing active: at once, unless earlier samples are still held
     if (last_release_ns_ > now_ns) {
       d.action = Decision::Action::Hold;
       d.release_ns = last_release_ns_;

@@ -132,14 +132,20 @@ uint64_t ArmModel::command(const MotionCommand& c, double now, const Vec6& tcp, 
   }
   const Vec6 twist_now = ur::multiply(ur::jacobian(arm_, q_, tcp), qd_);
   switch (c.kind) {
-    case MotionCommand::Kind::SpeedL:
+    case MotionCommand::Kind::SpeedL: {
+      // Streaming speedl: the ramp goes on from the previous tool-space setpoint, not from the measured twist,
+      // which also holds the reference correction of a displaced tool (a push); starting from it fed the
+      // correction back into the setpoint every command and the tool ran away from a push.
+      const bool from_setpoint = (active_.mode == Mode::SpeedL || active_.mode == Mode::StopL) && active_.ref_valid;
+      const Vec6 setpoint = scaled(active_.vel, speed_scaling_);
       start(Mode::SpeedL, now);
       active_.target = c.target;
       active_.a = c.a;
       active_.a_rot = c.a_rot > 0 ? c.a_rot : c.a;
       active_.horizon = c.t;
-      active_.vel = twist_now;
+      active_.vel = from_setpoint ? setpoint : twist_now;
       break;
+    }
     case MotionCommand::Kind::SpeedJ:
       start(Mode::SpeedJ, now);
       active_.target = c.target;

@@ -36,10 +36,15 @@ struct ExecutionResult {
   bool as_expected = false;                  ///< what the schedule expects happened
   std::string verdict;                       ///< "as expected" or what did not happen
   double time_to_converge_s = kNaN;          ///< from the first RUNNING to the last CONVERGED [s]
-  double time_to_reconverge_s = kNaN;        ///< from the end of the last perturbation (or the restart) [s]
+  double time_to_reconverge_s = kNaN;        ///< from the end of the last perturbation (or the restart; or its onset
+                                             ///< when it lasted until convergence) [s]
   double max_deviation_m = kNaN;             ///< largest distance of the path to the demonstrations [m]
+  double max_deviation_baseline_m = kNaN;    ///< largest distance of the path to the baseline's path [m] (the first
+                                             ///< execution without perturbations that converged)
   double final_error_m = kNaN;               ///< TCP to target when stopped after converging [m]
   double stopped_motion_m = kNaN;            ///< stop_until_started: TCP motion over the second half of the wait [m]
+  double min_separation_m = kNaN;            ///< person scenarios: smallest safety/status min_distance seen [m]
+  double speed_at_closest_mps = kNaN;        ///< TCP speed when the separation was smallest [m/s]
   int stops = 0;                             ///< stale input / latched entries
   int restarts = 0;                          ///< operator restarts sent
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -47,7 +52,8 @@ struct ExecutionResult {
 
 /// What the injector does now.
 struct Action {
-  enum class Type { Fire, Restart, RestoreTarget } type = Type::Fire;
+  /// Fire an entry; Restart the executor; RestoreTarget after a jump; EndExecution: every temporal perturbation ends.
+  enum class Type { Fire, Restart, RestoreTarget, EndExecution } type = Type::Fire;
   const Event* event = nullptr;              ///< Fire
   uint32_t execution = 0;
   double execution_time_s = 0;               ///< Fire: since the execution started running [s]
@@ -65,6 +71,9 @@ public:
 
   void on_status(int64_t now_ns, ExecState s, const std::vector<double>& target);
   void on_tcp(int64_t now_ns, const Vec3& tcp);
+  /// The separation a safety monitor reports (safety/status min_distance [m]; +inf: nobody): the person scenarios'
+  /// minimum separation and the TCP speed at that moment (the hook for the safety monitor's scenarios).
+  void on_separation(int64_t now_ns, double min_distance_m);
   /// Demonstrated positions (base frame [m]) for the deviation figure; replaces the earlier set.
   void set_demonstrations(std::vector<Vec3> points) { demos_ = std::move(points); }
   /// What is due at `now_ns` (fire entries, restart, restore the target), in order.
@@ -102,14 +111,18 @@ private:
   bool converged_ = false, ever_converged_ = false, error_ = false, ran_before_restart_ = false, restart_pending_ = false;
   Vec3 tcp_{}, start_{}, target_{}, original_target_{}, status_target_{};
   bool have_tcp_ = false, have_target_ = false, jumped_ = false;
-  double max_dev_ = 0;
+  double max_dev_ = 0, max_dev_base_ = 0;
   bool have_dev_ = false;
+  std::vector<Vec3> path_, baseline_;         // this execution's TCP path; the baseline's
   std::vector<const Event*> due_;
   std::vector<Fired> fired_;
   const Event* stop_event_ = nullptr;
   std::vector<std::pair<int64_t, Vec3>> wait_path_;   // TCP while waiting for the restart
   int stops_ = 0, restarts_ = 0;
   int64_t last_effect_end_ns_ = 0;
+  int64_t tcp_ns_ = 0;
+  double speed_ = 0;                          // TCP speed from the last two samples [m/s]
+  double min_sep_ = ExecutionResult::kNaN, speed_at_min_ = ExecutionResult::kNaN;
 };
 
 

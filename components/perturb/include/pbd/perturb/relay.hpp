@@ -28,12 +28,12 @@ struct Decision {
 
 class RelayPolicy {
 public:
-  /// Activates a temporal perturbation (kind delay/jitter/drop/stall) from `now_ns` for its duration_s; it
+  /// Activates a temporal perturbation (kind delay/jitter/drop/stall) from `from_ns` for its duration_s; it
   /// replaces the one active before. The random draws restart from the event's seed.
-  void activate(const Event& e, int64_t now_ns);
+  void activate(const Event& e, int64_t from_ns);
   /// Ends any active perturbation now (samples already held keep their release time).
   void clear() { until_ns_ = 0; }
-  bool active(int64_t now_ns) const { return now_ns < until_ns_; }
+  bool active(int64_t now_ns) const { return now_ns >= from_ns_ && now_ns < until_ns_; }
   /// The decision for a sample arriving at `now_ns`.
   Decision arrive(int64_t now_ns);
 
@@ -44,7 +44,7 @@ public:
 private:
   Kind kind_ = Kind::Delay;
   double delay_s_ = 0, jitter_s_ = 0, probability_ = 0;
-  int64_t until_ns_ = 0;
+  int64_t from_ns_ = 0, until_ns_ = 0;
   int64_t last_release_ns_ = 0;   // order: a later sample is never released before an earlier one
   std::mt19937_64 rng_{1};
   uint64_t forwarded_ = 0, held_ = 0, dropped_ = 0;

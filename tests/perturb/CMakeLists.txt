@@ -1,0 +1,5 @@
+# Tests of the perturbation injector (issue 10 items 5 and 6): perturb_tests, the DDS-free core (schedule, relay
+# policy, injector: executions, firing, restarts, verdicts); perturb_lab_tests, the simulated lab with a schedule
+# of every kind in lockstep (DDS domain 35, ursim port_base 1800; holds the CTest lock sim_lab).
+pbd_add_gtest(perturb_tests SOURCES test_schedule.cpp test_relay.cpp test_injector.cpp LIBS pbd::perturb LABELS perturb)
+target_compile_definitions(perturb_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
