@@ -3,3 +3,6 @@
 # of every kind in lockstep (DDS domain 35, ursim port_base 1800; holds the CTest lock sim_lab).
 pbd_add_gtest(perturb_tests SOURCES test_schedule.cpp test_relay.cpp test_injector.cpp LIBS pbd::perturb LABELS perturb)
 target_compile_definitions(perturb_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pbd_add_gtest(perturb_lab_tests SOURCES test_perturb_lab.cpp
+  LIBS pbd::components_builtin pbd::runtime pbd::idl LABELS perturb PROPERTIES RESOURCE_LOCK sim_lab)
+target_compile_definitions(perturb_lab_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
