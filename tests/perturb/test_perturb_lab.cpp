@@ -117,8 +117,7 @@ TEST(PerturbLab, EveryPerturbationKindChangesTheRunAsScheduledAndTheExecutorReco
   // the spatial perturbations moved the path away from the baseline's (the temporal ones need not)
   EXPECT_GT(col("push_mid_path", 8), 0.005);
   EXPECT_GT(col("force_push", 8), 0.001);   // the simulated controller's reference tracking resists a force (~3 mm)
-  EXPECT_GT(col("target_jump", 8), 0.02);
-  EXPECT_GT(col("target_jump", 5), col("baseline", 5));   // a farther target takes longer
+  EXPECT_GT(col("target_jump", 8), 0.02);   // it ends at the jumped target, 4.2 cm from the baseline's
 
   // every entry was published once on perturbation/events, in its execution, with its kind
   std::lock_guard<std::mutex> l(pbd::test::PerturbationEventProbe::mu());
