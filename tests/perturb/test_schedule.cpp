@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <typeinfo>
 #include <filesystem>
 #include <fstream>
 
@@ -113,4 +116,42 @@ TEST(Schedule, TheShippedRecoverySetIsValid) {
   const Schedule s = load_schedule(std::string(PBD_SOURCE_DIR) + "/config/perturbations/recovery.yaml");
   EXPECT_GE(s.events.size(), 9u);
   EXPECT_EQ(s.topics(), std::vector<std::string>{"robot/state"});
+}
+
+// Damaged schedules (seeded byte mutations, truncations and line swaps of the shipped set) are parsed or refused with
+// a ScheduleError naming the file; nothing else escapes and nothing crashes. The count comes from PBD_FUZZ_SCHEDULES.
+TEST(Schedule, DamagedSchedulesAreRefusedNeverCrash) {
+  std::ifstream f(std::string(PBD_SOURCE_DIR) + "/config/perturbations/recovery.yaml");
+  const std::string good((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(good.empty());
+  const char* env = std::getenv("PBD_FUZZ_SCHEDULES");
+  const int n = env ? std::atoi(env) : 3000;
+  std::mt19937_64 rng(12345);
+  const std::string alphabet = "{}[]:,-#'\" \n\t0123456789.eE+xyz_abc";
+  int parsed = 0, refused = 0;
+  for (int it = 0; it < n; ++it) {
+    std::string s = good;
+    const int edits = 1 + static_cast<int>(rng() % 6);
+    for (int e = 0; e < edits && !s.empty(); ++e) {
+      const size_t pos = rng() % s.size();
+      switch (rng() % 4) {
+        case 0: s[pos] = alphabet[rng() % alphabet.size()]; break;                 // replace
+        case 1: s.insert(pos, 1, alphabet[rng() % alphabet.size()]); break;      // insert
+        case 2: s.erase(pos, 1 + rng() % 8); break;                               // delete
+        case 3: s.resize(pos); break;                                             // truncate
+      }
+    }
+    try {
+      parse_schedule(s, "fuzz.yaml");
+      ++parsed;
+    } catch (const ScheduleError& e) {
+      ++refused;
+      ASSERT_EQ(std::string(e.what()).rfind("fuzz.yaml", 0), 0u) << e.what();
+    } catch (const std::exception& e) {
+      FAIL() << "iteration " << it << ": " << typeid(e).name() << ": " << e.what() << "\n---\n" << s;
+    }
+  }
+  EXPECT_EQ(parsed + refused, n);
+  EXPECT_GT(refused, n / 2);
+  std::printf("%d damaged schedules: %d parsed, %d refused\n", n, parsed, refused);
 }
