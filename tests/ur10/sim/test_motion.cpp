@@ -367,6 +367,28 @@ TEST_P(UrSimMotion, PushDisplacesTheTool) {
   EXPECT_LT(dist3(c.state().actual_TCP_pose, p2), 1e-9);   // an idle arm stays where it was pushed
 }
 
+// A tool pushed step after step (a force) while a program streams speedl every cycle is held near its path by the
+// reference tracking and returns to it; the correction is never fed back into the setpoint (it used to run away).
+TEST_P(UrSimMotion, AToolPushedDuringStreamingSpeedlStaysNearItsPath) {
+  SimController c(GetParam());
+  c.submit_script("def stream():\n  dt = get_steptime()\n  while True:\n    speedl([0.05, -0.02, 0, 0, 0, 0], 1.0, dt)\n  end\nend\n",
+                  30002);
+  run_for(c, 0.5);
+  const double z0 = c.state().actual_TCP_pose[2];
+  const int steps = static_cast<int>(std::lround(0.2 / c.period()));
+  double most = 0;
+  for (int k = 0; k < steps; ++k) {   // 0.05 m/s upwards for 0.2 s: 10 mm if nothing resisted
+    c.push({0, 0, 0.05 * c.period()});
+    c.step(c.period());
+    most = std::max(most, std::abs(c.state().actual_TCP_pose[2] - z0));
+  }
+  run_for(c, 0.5);
+  EXPECT_GT(most, 2 * c.period() * 0.05);   // the push moved the tool (steady state: ~4 periods of it)
+  EXPECT_LT(most, 0.005);    // held within the re-anchoring distance
+  EXPECT_LT(std::abs(c.state().actual_TCP_pose[2] - z0), 1e-4);   // and back on its path
+  EXPECT_NEAR(c.state().actual_TCP_speed[0], 0.05, 1e-3);         // still at the commanded twist
+}
+
 TEST_P(UrSimMotion, ARegisterStreamingProgramFollowsTheInputsWrittenBetweenSteps) {
   SimController c(GetParam());
   c.submit_script("def rtde_control():\n"
