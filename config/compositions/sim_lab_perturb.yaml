@@ -11,6 +11,13 @@
 # sim_lab_perturb_output/ when the lab ends. `pbd recovery` runs this file and prints the table.
 # The simulator's command_timeout_s is 0.1 s here (0.2 in sim_lab.yaml): a dropped state leaves a step without a
 # command, and the simulator waits that long before it steps on (so 20 % drops do not slow the run tenfold).
+# The executor's staleness limit is 0.12 s here (0.1 in sim_lab.yaml): the onset of a delay leaves the executor
+# without a state for the delay plus up to three ticks (the relay releases on a tick, the delivery, the executor's
+# clock), so an 80 ms delay needs more than 20 ms of margin to be ridden through; 150 ms stays above it.
+# It then runs free until the next command at `speed` × real time: 1.0 here (4.0 in sim_lab.yaml), so a process
+# that lags under load (a loaded CI machine) cannot see the simulated time outrun the relayed states by the
+# executor's staleness limit; at 4.0 a 25 ms stall of the executor's process was enough (seen once under the full
+# test suite in the jittered scenario). The cost: teaching and the moves between starts run at real time.
 #
 #   PBD_PERTURB_SCHEDULE=FILE  another schedule (default config/perturbations/recovery.yaml, relative to the
 #                              launcher's working directory)
@@ -29,7 +36,7 @@ processes:
     components:
       - type: ursim
         name: ursim
-        params: { robot_id: ur10, model: ur10, address: 127.0.0.1, port_base: ${PBD_LAB_PORT_BASE:-0}, speed: 4.0, wait_for_commands: true,
+        params: { robot_id: ur10, model: ur10, address: 127.0.0.1, port_base: ${PBD_LAB_PORT_BASE:-0}, speed: 1.0, wait_for_commands: true,
                   command_timeout_s: 0.1, clock: lockstep, clock_timeout_s: 2.0, ground_truth_every: 0 }
   - name: control
     machine: robot_pc
@@ -43,7 +50,7 @@ processes:
       - type: ds_policy_executor
         name: executor
         params: { robot_id: ur10, max_linear_speed: 0.25, max_linear_acceleration: 0.5, converged_tolerance: 0.0005,
-                  max_state_age_s: 0.1, horizon_s: 0.1 }
+                  max_state_age_s: 0.12, horizon_s: 0.1 }
         remap: { state: perturb/robot/state }
   - name: teach
     machine: lab_pc

@@ -1,5 +1,5 @@
 # The recovery scenario set (issue 10 item 6), one per execution of config/compositions/sim_lab_perturb.yaml (all from
-# the same start). The executor's staleness limit there is max_state_age_s = 0.1 s. `pbd recovery` runs it.
+# the same start). The executor's staleness limit there is max_state_age_s = 0.12 s. `pbd recovery` runs it.
 # Person scenarios (a person walking in and out, reaching toward the tool) need the safety monitor and `pbd scene`
 # (branch safety3): the injector already reads safety/status and reports the minimum separation and the TCP speed
 # when closest; their entries come with that branch.

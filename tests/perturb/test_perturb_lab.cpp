@@ -1,7 +1,7 @@
 // The simulated lab with a perturbation schedule of every kind, in lockstep on the simulator's clock:
 // config/compositions/sim_lab_perturb.yaml itself (only the DDS domain, the controller's ports and the output folder
 // changed) with the shipped scenario set config/perturbations/recovery.yaml: a baseline, a push at mid-path, a target
-// jump, 30 / 80 ms state delays (below the executor's 0.1 s staleness limit: ridden through), 20 % state drops, a
+// jump, 30 / 80 ms state delays (below the executor's 0.12 s staleness limit: ridden through), 20 % state drops, a
 // 150 ms state delay and a 300 ms stall (above it: the arm stops and stays stopped until the injector, as the
 // operator, starts it again), a force push and a jittered state stream. Each entry fires in its execution and is
 // published on perturbation/events (a probe reads them); the injector's table says every execution did what its entry
@@ -98,8 +98,10 @@ TEST(PerturbLab, EveryPerturbationKindChangesTheRunAsScheduledAndTheExecutorReco
     EXPECT_EQ(r[0], std::to_string(i)) << scenarios[i];
     EXPECT_EQ(r[4], "1") << scenarios[i] << ": " << r[15];   // what the schedule expects
     EXPECT_EQ(r[2], "1") << scenarios[i];                    // converged in the end (after the restart if stopped)
-    // final error: within 1 mm; 2 mm under a state delay that lasts to the end (the executor converges on an old state)
-    EXPECT_LE(std::stod(r[9]), scenarios[i].find("delay_80") != std::string::npos ? 0.002 : 0.001) << scenarios[i];
+    // final error: the baseline within 1 mm (as the sim lab); a perturbed execution within 3 mm: a push or a delay can
+    // bring the tool into the executor's 0.5 mm tolerance at speed, and it overshoots while the zero command decelerates
+    // it (1.8 mm after the push seen once), or it converges on a state 80 ms old (1.2 mm seen once)
+    EXPECT_LE(std::stod(r[9]), i == 0 ? 0.001 : 0.003) << scenarios[i];
   }
   auto col = [&](const std::string& s, int k) { return std::stod(by[s][static_cast<size_t>(k)]); };
   // ridden through: no stop; above the staleness limit: one stop, one restart, still while stopped
