@@ -14,10 +14,12 @@
 # The executor's staleness limit is 0.12 s here (0.1 in sim_lab.yaml): the onset of a delay leaves the executor
 # without a state for the delay plus up to three ticks (the relay releases on a tick, the delivery, the executor's
 # clock), so an 80 ms delay needs more than 20 ms of margin to be ridden through; 150 ms stays above it.
-# It then runs free until the next command at `speed` × real time: 1.0 here (4.0 in sim_lab.yaml), so a process
-# that lags under load (a loaded CI machine) cannot see the simulated time outrun the relayed states by the
-# executor's staleness limit; at 4.0 a 25 ms stall of the executor's process was enough (seen once under the full
-# test suite in the jittered scenario). The cost: teaching and the moves between starts run at real time.
+# It then runs free until the next command at `speed` × real time: 1.0 here (4.0 in sim_lab.yaml). At 4.0 a process
+# lagging 25-30 ms under load while the simulator ran free saw the simulated time pass the staleness limit without a
+# state, and a ride-through (drops, jitter) stopped: seen under the full test suite and with two labs at once. The cost:
+# teaching and the moves between starts run at real time, and the taught model differs more from run to run (some
+# approach the target faster and overshoot it after CONVERGED: final errors up to 1.8 mm unperturbed, 11 mm under a
+# 30 ms delay were seen).
 #
 #   PBD_PERTURB_SCHEDULE=FILE  another schedule (default config/perturbations/recovery.yaml, relative to the
 #                              launcher's working directory)
