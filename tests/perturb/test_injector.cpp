@@ -220,3 +220,32 @@ TEST(Injector, TheBaselinePathAndTheSeparationHookAreMeasured) {
   EXPECT_NE(md.find("| 1 | p | yes | yes |"), std::string::npos) << md;
   EXPECT_NE(results_csv(tl.inj.results()).find("1,p,1,1,1,"), std::string::npos);
 }
+
+// A person scenario: the safety monitor holds the arm (HELD_BY_SAFETY, not a stop) while the person is near; it
+// resumes by itself and converges: ridden through, re-converged counted from the end of the person's walk.
+TEST(Injector, APersonHoldingTheArmIsRiddenThroughAndTheSeparationIsReported) {
+  Timeline tl("events:\n  - { name: person_walk_in, execution: 0, kind: person, at: { time_s: 0.0 }, duration_s: 1.0 }\n");
+  tl.start();
+  tl.step(1, true);
+  ASSERT_EQ(tl.count(Action::Type::Fire), 1);
+  EXPECT_EQ(tl.actions[0].event->kind, Kind::Person);
+  tl.step(20, true);
+  tl.inj.on_separation(tl.t, 1.2);   // approaching: the arm still moves at 0.1 m/s
+  tl.status(ExecState::Held);
+  tl.step(1, false);
+  tl.inj.on_separation(tl.t, 0.7);   // closest: held, the TCP still
+  tl.step(60, false);
+  tl.inj.on_separation(tl.t, 1.5);
+  tl.status(ExecState::Running);     // resumed after the dwell (t = 0.66 s; the walk ends at 1.0 s)
+  tl.step(200, true);
+  tl.converge_and_stop();
+  const ExecutionResult& r = tl.inj.results().at(0);
+  EXPECT_TRUE(r.stable);
+  EXPECT_TRUE(r.as_expected) << r.verdict;
+  EXPECT_EQ(r.stops, 0);
+  EXPECT_DOUBLE_EQ(r.min_separation_m, 0.7);
+  EXPECT_DOUBLE_EQ(r.speed_at_closest_mps, 0.0);
+  // converged 8 ms after the 125th moving step after resuming (x reaches 0.1 m), i.e. at 5 + 1 + 20 + 1 + 60 + 200 steps
+  EXPECT_GT(r.time_to_reconverge_s, 0.0);
+  EXPECT_LT(r.time_to_reconverge_s, r.time_to_converge_s - 1.0 + 1e-9);
+}

@@ -63,6 +63,28 @@ events:
   EXPECT_EQ(s.for_execution(1).size(), 7u);
 }
 
+TEST(Schedule, APersonEntryTakesOnlyItsDuration) {
+  const Schedule s = parse_schedule(R"(events:
+  - { name: person_walk_in, execution: 1, kind: person, at: { time_s: 0 }, duration_s: 3.8 }
+  - { name: person_reach, kind: person, at: { progress: 0.2 } }
+)",
+                                    "p.yaml");
+  ASSERT_EQ(s.events.size(), 2u);
+  EXPECT_EQ(s.events[0].kind, Kind::Person);
+  EXPECT_STREQ(to_string(Kind::Person), "person");
+  EXPECT_FALSE(is_temporal(Kind::Person));
+  EXPECT_DOUBLE_EQ(s.events[0].duration_s, 3.8);
+  EXPECT_DOUBLE_EQ(s.events[1].duration_s, 0.0);
+  EXPECT_TRUE(s.topics().empty());   // nothing relayed
+  EXPECT_NE(error_of("events:\n  - { name: a, kind: person, at: { time_s: 0 }, topic: robot/state }\n")
+                .find("s.yaml:2: events[0].topic: not a field of kind person"),
+            std::string::npos)
+      << error_of("events:\n  - { name: a, kind: person, at: { time_s: 0 }, topic: robot/state }\n");
+  EXPECT_NE(error_of("events:\n  - { name: a, kind: person, at: { time_s: 0 }, duration_s: -1 }\n").find("duration_s"),
+            std::string::npos);
+  EXPECT_NE(error_of("events:\n  - { name: a, kind: persn, at: { time_s: 0 } }\n").find("person"), std::string::npos);
+}
+
 TEST(Schedule, BadSchedulesNameTheFileLineAndKey) {
   EXPECT_EQ(error_of("events:\n  - { name: a, kind: shove, at: { time_s: 1 } }\n"),
             "s.yaml:2: events[0].kind: unknown kind 'shove' (known: push, force, target_jump, delay, jitter, drop, stall)");
@@ -116,6 +138,11 @@ TEST(Schedule, TheShippedRecoverySetIsValid) {
   const Schedule s = load_schedule(std::string(PBD_SOURCE_DIR) + "/config/perturbations/recovery.yaml");
   EXPECT_GE(s.events.size(), 9u);
   EXPECT_EQ(s.topics(), std::vector<std::string>{"robot/state"});
+  const Schedule p = load_schedule(std::string(PBD_SOURCE_DIR) + "/config/perturbations/recovery_person.yaml");
+  ASSERT_EQ(p.events.size(), 2u);
+  EXPECT_EQ(p.events[0].name, "person_walk_in");
+  EXPECT_EQ(p.events[1].name, "person_reach");
+  for (const Event& e : p.events) EXPECT_EQ(e.kind, Kind::Person);
 }
 
 // Damaged schedules (seeded byte mutations, truncations and line swaps of the shipped set) are parsed or refused with

@@ -62,6 +62,7 @@ pbd::msg::PerturbationKind to_msg(Kind k) {
     case Kind::Jitter: return pbd::msg::PERTURB_JITTER;
     case Kind::Drop: return pbd::msg::PERTURB_DROP;
     case Kind::Stall: return pbd::msg::PERTURB_STALL;
+    case Kind::Person: return pbd::msg::PERTURB_PERSON;
   }
   return pbd::msg::PERTURB_PUSH;
 }

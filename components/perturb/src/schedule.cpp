@@ -20,6 +20,7 @@ const char* to_string(Kind k) {
     case Kind::Jitter: return "jitter";
     case Kind::Drop: return "drop";
     case Kind::Stall: return "stall";
+    case Kind::Person: return "person";
   }
   return "?";
 }
@@ -122,13 +123,13 @@ public:
     Event e;
     e.line = n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
     const YAML::Node kind = n["kind"];
-    if (!kind) fail(n, where + ".kind", "required (push, force, target_jump, delay, jitter, drop, stall)");
+    if (!kind) fail(n, where + ".kind", "required (push, force, target_jump, delay, jitter, drop, stall, person)");
     const std::string k = text(kind, where + ".kind");
     static const std::vector<std::pair<std::string, Kind>> kinds = {
         {"push", Kind::Push}, {"force", Kind::Force}, {"target_jump", Kind::TargetJump}, {"delay", Kind::Delay},
-        {"jitter", Kind::Jitter}, {"drop", Kind::Drop}, {"stall", Kind::Stall}};
+        {"jitter", Kind::Jitter}, {"drop", Kind::Drop}, {"stall", Kind::Stall}, {"person", Kind::Person}};
     auto it = std::find_if(kinds.begin(), kinds.end(), [&](const auto& p) { return p.first == k; });
-    if (it == kinds.end()) fail(kind, where + ".kind", "unknown kind '" + k + "' (known: push, force, target_jump, delay, jitter, drop, stall)");
+    if (it == kinds.end()) fail(kind, where + ".kind", "unknown kind '" + k + "' (known: push, force, target_jump, delay, jitter, drop, stall, person)");
     e.kind = it->second;
 
     // the fields each kind takes, besides the common ones
@@ -141,6 +142,7 @@ public:
       case Kind::Jitter: allowed.insert({"topic", "delay_s", "jitter_s", "duration_s", "seed"}); break;
       case Kind::Drop: allowed.insert({"topic", "probability", "duration_s", "seed"}); break;
       case Kind::Stall: allowed.insert({"topic", "duration_s"}); break;
+      case Kind::Person: allowed.insert("duration_s"); break;
     }
     for (const auto& kv : n) {
       const std::string key = kv.first.Scalar();
@@ -187,6 +189,9 @@ public:
         break;
       case Kind::Drop: e.probability = number_in(need("probability"), where + ".probability", 0, 1, true); break;
       case Kind::Stall: break;
+      case Kind::Person:   // the scene's walk: its length is the perturbation's (time to re-converge counts from its end)
+        e.duration_s = n["duration_s"] ? number_in(n["duration_s"], where + ".duration_s", 0, 600, false) : 0.0;
+        break;
     }
     if (is_temporal(e.kind)) {
       e.topic = text(need("topic"), where + ".topic");

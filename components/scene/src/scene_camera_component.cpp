@@ -7,6 +7,7 @@
 // the sensor's intrinsics), so a safety monitor cannot tell them apart. The ground truth (person positions,
 // distances) is the same scene file evaluated at the frame's scene time (pbd::scene::person_capsules).
 #include <pbd/component.hpp>
+#include <pbd/msg/Execution.h>
 #include <pbd/msg/Robot.h>
 #include <pbd/msg/Sensing.h>
 #include <pbd/msg/Simulation.h>
@@ -29,6 +30,8 @@ struct SceneCameraParams {
   double stop_after_s = 0;              // stop publishing after this much scene time (a frozen camera) [s] (0: never)
   double pause_at_s = 0;                // publish nothing from this scene time ... [s] (0: never)
   double pause_s = 0;                   // ... for this long (a paused camera; seq then continues) [s]
+  std::vector<std::string> person_triggers;   // per person of the scene: "" = its start_time is scene time, else the
+                                              // name of a perturbation/events PERSON entry: start_time counts from it
 };
 
 class SceneCamera : public pbd::ComponentWith<SceneCameraParams> {
@@ -47,11 +50,16 @@ public:
         .param("pause_at_s", &Params::pause_at_s, "s", 0.0, 86400.0,
                "publish nothing from this scene time (a paused camera; 0: never) ...")
         .param("pause_s", &Params::pause_s, "s", 0.0, 86400.0, "... for this long; frames then continue")
+        .param("person_triggers", &Params::person_triggers,
+               "per person of the scene: empty = walks at its start_time; a name = waits at its first point until a "
+               "PERSON perturbation of that name (perturbation/events), its start_time then counts from the receipt")
         .read("state", &SceneCamera::state_in_, "robot/state", pbd::QosSpec::state_stream(), "joint positions of the arm")
         .inline_delivery()
         .read("ground_truth", &SceneCamera::truth_in_, "sim/ground_truth", pbd::QosSpec::state_stream(),
               "exact joint positions of the simulated arm (joints: ground_truth)")
         .inline_delivery()
+        .read("perturbations", &SceneCamera::perturb_in_, "perturbation/events", pbd::QosSpec::event(),
+              "PERSON entries of a perturbation injector: start the person named in person_triggers")
         .write("depth", &SceneCamera::depth_out_, "kinect/depth", pbd::QosSpec::large_frame(),
                "the rendered frames (raw 11-bit disparity, as kinect_camera)");
   }
@@ -85,6 +93,22 @@ public:
       truth_in_.on_sample([this, take](const pbd::msg::SimGroundTruth& s, const pbd::SampleInfo&) {
         if (s.robot_id() == params().robot_id) take(s.q());
       });
+    const auto& trig = params().person_triggers;
+    if (trig.size() > file_.scene.people.size())
+      throw std::invalid_argument("person_triggers has " + std::to_string(trig.size()) + " entries, the scene " +
+                                  params().scene + " " + std::to_string(file_.scene.people.size()) + " people");
+    offsets_.clear();
+    for (size_t i = 0; i < trig.size(); ++i) {
+      offsets_.push_back(file_.scene.people[i].start_time);
+      if (!trig[i].empty()) file_.scene.people[i].start_time = 1e9;   // waits at its first point until triggered
+    }
+    perturb_in_.on_sample([this](const pbd::msg::Perturbation& e, const pbd::SampleInfo&) {
+      if (e.kind() != pbd::msg::PERTURB_PERSON) return;
+      if (!e.robot_id().empty() && e.robot_id() != params().robot_id) return;
+      std::lock_guard<std::mutex> l(mu_);
+      for (size_t i = 0; i < params().person_triggers.size(); ++i)
+        if (params().person_triggers[i] == e.name()) pending_.push_back(i);
+    });
     log().info("scene " + params().scene + ": " + std::to_string(file_.scene.people.size()) + " people, " +
                std::to_string(rate_hz_) + " Hz");
   }
@@ -116,6 +140,12 @@ private:
     {
       std::lock_guard<std::mutex> l(mu_);
       file_.scene.robot.q = q_;
+      for (size_t i : pending_) {   // triggered: the walk starts start_time after this frame's scene time
+        file_.scene.people[i].start_time = t + offsets_[i];
+        log().info("person " + std::to_string(i) + " triggered by '" + params().person_triggers[i] + "' at scene time " +
+                   std::to_string(t) + " s");
+      }
+      pending_.clear();
     }
     if (t >= next_log_s_) {   // a low-rate clock line: what scene time a log line happened at
       next_log_s_ += 10.0;
@@ -131,7 +161,10 @@ private:
 
   pbd::Input<pbd::msg::RobotState> state_in_;
   pbd::Input<pbd::msg::SimGroundTruth> truth_in_;
+  pbd::Input<pbd::msg::Perturbation> perturb_in_;
   pbd::Output<pbd::msg::DepthFrame> depth_out_;
+  std::vector<double> offsets_;   // the file's start_time of each triggered person [s]
+  std::vector<size_t> pending_;   // people triggered since the last frame
   SceneFile file_;
   std::unique_ptr<Renderer> renderer_;
   double rate_hz_ = 30;

@@ -22,7 +22,9 @@ int run_recovery(const pbd::cli::Args& args);
 const pbd::cli::Command recovery_cmd{
     "recovery", "run the simulated lab with a perturbation schedule and print the recovery table",
     "  pbd recovery [--composition FILE] [--schedule FILE] [--out DIR] [--domain N] [--port-base N] [--timeout S]\n"
-    "    --composition FILE  the lab (default config/compositions/sim_lab_perturb.yaml)\n"
+    "    --composition FILE  the lab (default config/compositions/sim_lab_perturb.yaml; the person scenarios:\n"
+    "                        config/compositions/sim_lab_perturb_safety.yaml with\n"
+    "                        --schedule config/perturbations/recovery_person.yaml)\n"
     "    --schedule FILE     the perturbation schedule (default config/perturbations/recovery.yaml)\n"
     "    --out DIR           datasets, models, report.md and recovery.md/.csv (default recovery_output)\n"
     "    --domain N          DDS domain (default 0)   --port-base N  simulated controller ports + N (default 0)\n"

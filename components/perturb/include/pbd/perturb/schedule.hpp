@@ -7,7 +7,7 @@
 //   name: recovery                  # optional
 //   events:
 //     - name: push_mid              # unique; names the rows of the recovery table
-//       kind: push                  # push | force | target_jump | delay | jitter | drop | stall
+//       kind: push                  # push | force | target_jump | delay | jitter | drop | stall | person
 //       execution: 1                # only in this execution (0 = the first); omitted: in every execution
 //       at: { progress: 0.5 }       # or { time_s: 0.8 }: since the execution started running [s]
 //       displacement: [0, 0.03, 0]  # push: step of the TCP [m], base frame
@@ -41,7 +41,7 @@ public:
   using std::runtime_error::runtime_error;
 };
 
-enum class Kind { Push, Force, TargetJump, Delay, Jitter, Drop, Stall };
+enum class Kind { Push, Force, TargetJump, Delay, Jitter, Drop, Stall, Person };
 const char* to_string(Kind k);   ///< "push", "force", ...
 bool is_temporal(Kind k);        ///< delay, jitter, drop, stall: applied by a relay on `topic`
 
