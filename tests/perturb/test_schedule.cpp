@@ -87,7 +87,7 @@ TEST(Schedule, APersonEntryTakesOnlyItsDuration) {
 
 TEST(Schedule, BadSchedulesNameTheFileLineAndKey) {
   EXPECT_EQ(error_of("events:\n  - { name: a, kind: shove, at: { time_s: 1 } }\n"),
-            "s.yaml:2: events[0].kind: unknown kind 'shove' (known: push, force, target_jump, delay, jitter, drop, stall)");
+            "s.yaml:2: events[0].kind: unknown kind 'shove' (known: push, force, target_jump, delay, jitter, drop, stall, person)");
   EXPECT_NE(error_of("events:\n  - name: a\n    kind: push\n    at: { time_s: 1 }\n    displacement: [0, 0, 0]\n    delay_s: 1\n")
                 .find("s.yaml:6: events[0].delay_s: not a field of kind push"),
             std::string::npos);

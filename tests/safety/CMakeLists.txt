@@ -24,7 +24,7 @@ endif()
 # hold the CTest lock sim_lab (one lockstep lab at a time).
 if(PBD_WITH_FRAMEWORK)
   pbd_add_gtest(safety_lab_tests test_safety_lab.cpp test_kinect_camera.cpp test_scene_cli.cpp
-    LIBS pbd::components_builtin pbd::runtime pbd::lab_msgs pbd::scene_file LABELS safety PROPERTIES RESOURCE_LOCK sim_lab)
+    LIBS pbd::components_builtin pbd::runtime pbd::lab_msgs pbd::scene_file pbd::perturb LABELS safety PROPERTIES RESOURCE_LOCK sim_lab)
   target_compile_definitions(safety_lab_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>" PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(safety_lab_tests pbd)
   if(TARGET pbd_kinect)

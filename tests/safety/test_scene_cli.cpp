@@ -115,3 +115,137 @@ TEST(SafetyMonitorComponent, RefusesAMissingCalibrationNamingTheParameter) {
     host.shutdown();
   }
 }
+
+// ---------------------------------------------------------------------------------------------------------------------
+// The person scenarios of the recovery table (issue 10 item 6): sim_lab_perturb_safety.yaml's camera triggers exactly
+// the scene's people that the schedule's person entries name, and the scene_camera starts a person on the injector's
+// PERSON event of its name (not before, not on another name). DDS domain 36.
+#include <pbd/msg/Execution.h>
+#include <pbd/perturb/schedule.hpp>
+#include <pbd/scene/scene.hpp>
+
+#include <chrono>
+#include <mutex>
+#include <thread>
+
+TEST(SimLabPerturbSafety, TheCameraTriggersThePeopleTheScheduleNames) {
+  const pbd::Composition c =
+      pbd::load_composition(std::string(PBD_SOURCE_DIR) + "/config/compositions/sim_lab_perturb_safety.yaml");
+  const pbd::ComponentInstance *camera = nullptr, *monitor = nullptr, *executor = nullptr, *injector = nullptr;
+  for (const auto& p : c.processes)
+    for (const auto& i : p.components) {
+      if (i.type == "scene_camera") camera = &i;
+      if (i.type == "safety_monitor") {
+        monitor = &i;
+        EXPECT_EQ(p.components.size(), 1u) << "the monitor shares its process";
+      }
+      if (i.type == "ds_policy_executor") executor = &i;
+      if (i.type == "perturbation_injector") injector = &i;
+    }
+  ASSERT_TRUE(camera && monitor && executor && injector);
+  EXPECT_TRUE(std::get<bool>(executor->params.at("safety_required")));
+  const auto file = pbd::scene::load_scene_file(std::string(PBD_SOURCE_DIR) + "/" +
+                                                std::get<std::string>(camera->params.at("scene")));
+  const auto triggers = std::get<std::vector<std::string>>(camera->params.at("person_triggers"));
+  ASSERT_EQ(triggers.size(), file.scene.people.size());
+  const auto sched = pbd::perturb::load_schedule(std::string(PBD_SOURCE_DIR) + "/config/perturbations/recovery_person.yaml");
+  std::vector<std::string> names;
+  for (const auto& e : sched.events)
+    if (e.kind == pbd::perturb::Kind::Person) names.push_back(e.name);
+  EXPECT_EQ(names, triggers);
+  for (const auto& p : file.scene.people) EXPECT_GT(p.path.front()[0], file.scene.room.max[0]) << "waits outside the room";
+  const auto pose = std::get<std::vector<double>>(monitor->params.at("camera_pose"));
+  const auto want = pbd::scene::camera_pose(file.scene);
+  ASSERT_EQ(pose.size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(pose[i], want[i], 1e-5) << i;
+}
+
+namespace {
+class PersonTriggerProbe : public pbd::Component {
+public:
+  static void declare(pbd::Declare<PersonTriggerProbe>& d) {
+    d.type("test_person_trigger_probe", "Collects kinect/depth frames and sends PERSON perturbations (scene_camera test)")
+        .read("depth", &PersonTriggerProbe::in_, "kinect/depth", pbd::QosSpec::large_frame(), "frames")
+        .write("events", &PersonTriggerProbe::out_, "perturbation/events", pbd::QosSpec::event(), "PERSON entries");
+  }
+  void on_configure() override {
+    in_.on_sample([this](const pbd::msg::DepthFrame& f, const pbd::SampleInfo&) {
+      std::lock_guard<std::mutex> l(mu);
+      frames.push_back({f.seq(), f.depth()});
+    });
+  }
+  void person(const std::string& name) {
+    pbd::msg::Perturbation m;
+    m.robot_id("ur10");
+    m.kind(pbd::msg::PERTURB_PERSON);
+    m.name(name);
+    out_.write(m);
+  }
+  std::mutex mu;
+  std::vector<std::pair<uint64_t, std::vector<uint16_t>>> frames;
+
+private:
+  pbd::Input<pbd::msg::DepthFrame> in_;
+  pbd::Output<pbd::msg::Perturbation> out_;
+};
+}  // namespace
+PBD_REGISTER_COMPONENT(PersonTriggerProbe)
+
+TEST(SceneCamera, APersonWaitsForThePerturbationOfItsNameThenWalks) {
+  const fs::path dir = fs::temp_directory_path() / ("pbd_person_trigger_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string scene = (dir / "s.yaml").string();
+  std::ofstream(scene) << "seed: 3\nrate_hz: 30\nduration_s: 10\n"
+                          "room: { min: [-3, -3, 0], max: [3, 3, 3] }\n"
+                          "camera: { eye: [2.6, 1.8, 2.5], target: [-0.3, -0.1, 0.5] }\n"
+                          "robot: { model: ur10, q: [0, -1.5708, 1.5708, -1.5708, -1.5708, 0] }\n"
+                          "people:\n"
+                          "  - { path: [[1.5, -1.0, 0], [0.5, 1.0, 0]], speed: 1.5, start_time: 0.0 }\n";
+  pbd::Composition c = pbd::test::local_composition("person_trigger", 36);
+  pbd::test::add_process(c, "p", {pbd::test::component("scene_camera", "camera",
+                                                       {{"scene", scene}, {"joints", std::string("scene")},
+                                                        {"person_triggers", std::vector<std::string>{"go"}}}),
+                                  pbd::test::component("test_person_trigger_probe", "probe")});
+  pbd::ProcessHost host(c, "p", pbd::test::quiet_host_options());
+  ASSERT_TRUE(host.start().ok);
+  auto* probe = dynamic_cast<PersonTriggerProbe*>(host.component("probe"));
+  ASSERT_NE(probe, nullptr);
+  auto frames_now = [&] {
+    std::lock_guard<std::mutex> l(probe->mu);
+    return probe->frames.size();
+  };
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);   // a hang guard only
+  while (frames_now() < 10 && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  probe->person("another");   // not this person's name: nothing changes
+  const size_t n0 = frames_now();
+  while (frames_now() < n0 + 10 && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  uint64_t before_go = 0;
+  {
+    std::lock_guard<std::mutex> l(probe->mu);
+    before_go = probe->frames.back().first;
+  }
+  probe->person("go");
+  const size_t n1 = frames_now();
+  while (frames_now() < n1 + 15 && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  host.shutdown();
+
+  // the reference: the person never triggered, at its first point (the renderer is deterministic per seed and frame)
+  auto file = pbd::scene::load_scene_file(scene);
+  file.scene.people[0].start_time = 1e9;
+  pbd::scene::Renderer r(file.scene.sensor);
+  std::vector<std::pair<uint64_t, std::vector<uint16_t>>> got;
+  {
+    std::lock_guard<std::mutex> l(probe->mu);
+    got = probe->frames;
+  }
+  ASSERT_GE(got.size(), 30u);
+  uint64_t first_moved = 0;
+  for (const auto& [seq, px] : got) {
+    const auto ref = r.render(file.scene, 0.0, file.seed, seq);
+    const bool same = ref == px;
+    if (seq <= before_go) EXPECT_TRUE(same) << "frame " << seq << ": the person moved before its trigger";
+    if (!same && first_moved == 0) first_moved = seq;
+  }
+  EXPECT_GT(first_moved, before_go) << "the person never walked after 'go'";
+  fs::remove_all(dir);
+}
