@@ -227,23 +227,25 @@ TEST(SceneCamera, APersonWaitsForThePerturbationOfItsNameThenWalks) {
   probe->person("go");
   const size_t n1 = frames_now();
   while (frames_now() < n1 + 15 && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  host.shutdown();
-
-  // the reference: the person never triggered, at its first point (the renderer is deterministic per seed and frame)
-  auto file = pbd::scene::load_scene_file(scene);
-  file.scene.people[0].start_time = 1e9;
-  pbd::scene::Renderer r(file.scene.sensor);
   std::vector<std::pair<uint64_t, std::vector<uint16_t>>> got;
   {
     std::lock_guard<std::mutex> l(probe->mu);
     got = probe->frames;
   }
+  host.shutdown();   // destroys the probe
+
+  // the reference: the person never triggered, at its first point (the renderer is deterministic per seed and frame)
+  auto file = pbd::scene::load_scene_file(scene);
+  file.scene.people[0].start_time = 1e9;
+  pbd::scene::Renderer r(file.scene.sensor);
   ASSERT_GE(got.size(), 30u);
   uint64_t first_moved = 0;
   for (const auto& [seq, px] : got) {
     const auto ref = r.render(file.scene, 0.0, file.seed, seq);
     const bool same = ref == px;
-    if (seq <= before_go) EXPECT_TRUE(same) << "frame " << seq << ": the person moved before its trigger";
+    if (seq <= before_go) {
+      EXPECT_TRUE(same) << "frame " << seq << ": the person moved before its trigger";
+    }
     if (!same && first_moved == 0) first_moved = seq;
   }
   EXPECT_GT(first_moved, before_go) << "the person never walked after 'go'";

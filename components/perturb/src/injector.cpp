@@ -290,7 +290,7 @@ std::string results_markdown(const std::vector<ExecutionResult>& rs) {
       << num("%.2f", r.time_to_reconverge_s) << " | " << num("%.1f", 1000 * r.max_deviation_m) << " | " << num("%.1f", 1000 * r.max_deviation_baseline_m) << " | "
       << num("%.3f", 1000 * r.final_error_m) << " | " << r.stops << " / " << r.restarts << " | "
       << (std::isinf(r.min_separation_m) ? std::string("nobody") : num("%.3f", r.min_separation_m)) << " | "
-      << num("%.3f", r.speed_at_closest_mps) << " |\n";
+      << (std::isinf(r.min_separation_m) ? std::string("-") : num("%.3f", r.speed_at_closest_mps)) << " |\n";
   }
   return o.str();
 }
