@@ -16,6 +16,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <mutex>
 
@@ -118,7 +119,10 @@ public:
     stopped_ = false;
     loop_ = ctx().loop(std::chrono::nanoseconds(static_cast<int64_t>(std::llround(1e9 / rate_hz_))), [this] { tick(); });
   }
-  void on_deactivate() override { ctx().cancel(loop_); }
+  void on_deactivate() override {
+    ctx().cancel(loop_);
+    report_ground_truth();
+  }
 
 private:
   void tick() {
@@ -147,6 +151,7 @@ private:
       }
       pending_.clear();
     }
+    track_ground_truth(t);
     if (t >= next_log_s_) {   // a low-rate clock line: what scene time a log line happened at
       next_log_s_ += 10.0;
       log().info("scene time " + std::to_string(static_cast<int>(t)) + " s, frame " + std::to_string(seq_ + 1));
@@ -159,12 +164,38 @@ private:
     depth_out_.write(frame_);
   }
 
+  // Ground truth of the triggered people (a log line at deactivation, to check a monitor's distance against): the
+  // smallest distance between the person's capsules and the arm's link capsules at the drawn joints, and when.
+  void track_ground_truth(double t) {
+    if (best_.size() != offsets_.size()) best_.assign(offsets_.size(), {INFINITY, 0.0});
+    const ur::Arm& arm = ur::arm(file_.scene.robot.model);
+    const auto links = ur::link_capsules(arm, file_.scene.robot.q);
+    for (size_t i = 0; i < offsets_.size(); ++i) {
+      if (params().person_triggers[i].empty() || file_.scene.people[i].start_time > t) continue;
+      for (const auto& pc : person_capsules(file_.scene.people[i], t))
+        for (const auto& ac : links) {
+          const double d = ur::distance_between_capsules(pc, ac);
+          if (d < best_[i].first) best_[i] = {d, t};
+        }
+    }
+  }
+  void report_ground_truth() {
+    for (size_t i = 0; i < best_.size(); ++i) {
+      if (!std::isfinite(best_[i].first)) continue;
+      char b[200];
+      std::snprintf(b, sizeof b, "person %zu ('%s'): smallest true separation from the arm %.3f m at scene time %.2f s",
+                    i, params().person_triggers[i].c_str(), best_[i].first, best_[i].second);
+      log().warn(b);   // warn: shown by `pbd recovery` (its hosts log warnings and above)
+    }
+  }
+
   pbd::Input<pbd::msg::RobotState> state_in_;
   pbd::Input<pbd::msg::SimGroundTruth> truth_in_;
   pbd::Input<pbd::msg::Perturbation> perturb_in_;
   pbd::Output<pbd::msg::DepthFrame> depth_out_;
   std::vector<double> offsets_;   // the file's start_time of each triggered person [s]
   std::vector<size_t> pending_;   // people triggered since the last frame
+  std::vector<std::pair<double, double>> best_;   // per triggered person: smallest true separation [m], when [s]
   SceneFile file_;
   std::unique_ptr<Renderer> renderer_;
   double rate_hz_ = 30;
