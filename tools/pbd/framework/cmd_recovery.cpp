@@ -1,7 +1,9 @@
 // pbd recovery — the recovery figures (issue 10 item 6): runs the simulated lab with a perturbation schedule
 // (config/compositions/sim_lab_perturb.yaml, config/perturbations/recovery.yaml) in this process, every process of
 // the composition a ProcessHost of its own in lockstep on the simulator's clock, and prints the injector's table
-// (one row per execution: stayed stable, time to re-converge, deviation, final error, ...).
+// (one row per execution: stayed stable, time to re-converge, deviation, final error, ...). The person scenarios:
+// --composition config/compositions/sim_lab_perturb_safety.yaml --schedule config/perturbations/recovery_person.yaml
+// (a scene_camera and a safety_monitor; the minimum separation and the TCP speed when closest).
 #include "common.hpp"
 
 #include <pbd/composition_loader.hpp>
