@@ -3,9 +3,9 @@
 # x = 3, out of view) until the perturbation injector's PERSON entry of their name (the scene_camera's
 # person_triggers: [person_walk_in, person_reach]); start_time then counts from that moment.
 #   0  person_walk_in: in through the door at 1.6 m/s (ISO 13855's walking speed), past the arm at 0.8 m from its base,
-#      and out again (about 4.7 s in the room)
-#   1  person_reach: in at 1.2 m/s to 1.1 m beside the tool's side of the arm, the right arm reaching toward the tool
-#      (its hand at about 0.7 m from it), and out again
+#      and out again (a 3.8 s walk, about 3.3 s of it in the room)
+#   1  person_reach: in at 1.2 m/s to 1.1 m beside the tool's side of the arm, the right arm reaching toward the tool,
+#      and out again (a 5.7 s walk, about 5.0 s of it in the room)
 # Units: metres, seconds, radians; the robot's base frame (z up, the floor at z = 0). `pbd scene FILE --camera-pose`
 # prints the safety_monitor's camera_pose (the same as walk_in.yaml's).
 seed: 11
