@@ -144,9 +144,9 @@ public:
       ctl.action = static_cast<recorder::Action>(static_cast<int>(m.action()));
       ctl.dataset = m.dataset();
       ctl.demo_index = m.demo_index();
-      const recorder::ControlResult r = cap_->control(ctl);
-      (r.ok ? log().info(std::string(recorder::to_string(ctl.action)) + ": " + r.message)
-            : log().warn(std::string(recorder::to_string(ctl.action)) + " refused: " + r.message));
+      const recorder::ControlResult res = cap_->control(ctl);
+      (res.ok ? log().info(std::string(recorder::to_string(ctl.action)) + ": " + res.message)
+              : log().warn(std::string(recorder::to_string(ctl.action)) + " refused: " + res.message));
       drain();
     });
   }
