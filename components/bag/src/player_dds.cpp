@@ -201,6 +201,9 @@ void Replay::run() {
                    [&] { return stop_ || pause_req_ || resume_req_ || steps_ > 0; });
     }
   }
+  // What was written reaches its reliable readers before the replay counts as finished (`pbd replay` exits
+  // then, and a participant deleted at once would take the last samples with it). Bounded by the clock timeout.
+  for (const auto& w : writers_) w->wait_acknowledged(opt_.clock_timeout);
   if (log_ && !error.empty()) log_("replay stopped: " + error);   // before finished: a waiter sees the line
   {
     std::lock_guard<std::mutex> l(mu_);
