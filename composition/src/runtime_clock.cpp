@@ -106,6 +106,13 @@ void SteppedClock::rebase(int64_t t_ns) {
 }
 
 bool SteppedClock::flush(std::chrono::milliseconds timeout) {
+  {
+    // The common case on every lockstep tick: nothing queued anywhere, nothing to allocate or wait for.
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (std::none_of(executors_.begin(), executors_.end(), [](const detail::ExecutorCore* e) { return e->busy(); })) {
+      return true;
+    }
+  }
   struct Pending {
     std::mutex m;
     std::condition_variable cv;
