@@ -4,6 +4,7 @@
 // (new host, the model from the latched models/ds) does not move by itself. DDS domain 231. On the system clock:
 // max_state_age_s is 0.5 s so that a loaded machine's scheduling gaps in the probe's 125 Hz stream never look like a stop.
 #include "../common/host_test_util.hpp"
+#include "../common/linear_ds_model.hpp"
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
 #include <pbd/msg/Execution.h>
@@ -97,22 +98,7 @@ public:
     return {p[0], p[1], p[2]};
   }
   void publish_model(const pbd::ur::Vec3& target) {
-    pbd::seds::ModelFile f;
-    auto& m = f.model;
-    m.name = "probe";
-    m.d = 3;
-    m.priors = Eigen::VectorXd::Ones(1);
-    m.mu = Eigen::MatrixXd::Zero(3, 1);
-    m.sigma = {Eigen::MatrixXd::Identity(3, 3)};
-    m.A = {-1.5 * Eigen::MatrixXd::Identity(3, 3)};
-    m.P = Eigen::MatrixXd::Identity(3, 3);
-    m.target = Eigen::Vector3d(target[0], target[1], target[2]);
-    m.scale = 0.1;
-    m.stability = pbd::seds::StabilityMode::Parametrised;
-    m.shaping.min_rate = 1.0;
-    m.shaping.rate_radius = 0.02;
-    m.stability_margin = -3.0;
-    model_out_.write(pbd::lab::to_msg(f, "probe", clock().now_ns()));
+    model_out_.write(pbd::lab::to_msg(pbd::test::linear_ds_model("probe", target), "probe", clock().now_ns()));
   }
   void control(pbd::msg::ExecutorCommand c) {
     pbd::msg::ExecutorControl m;

@@ -15,6 +15,7 @@
 //     ends: Stop within three periods again.
 // DDS domain 25, ursim port_base 1700; holds the CTest lock sim_lab.
 #include "../common/host_test_util.hpp"
+#include "../common/linear_ds_model.hpp"
 
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
@@ -111,22 +112,7 @@ public:
     });
   }
   void publish_model(const pbd::ur::Vec3& target) {
-    pbd::seds::ModelFile f;
-    auto& m = f.model;
-    m.name = "safety_probe";
-    m.d = 3;
-    m.priors = Eigen::VectorXd::Ones(1);
-    m.mu = Eigen::MatrixXd::Zero(3, 1);
-    m.sigma = {Eigen::MatrixXd::Identity(3, 3)};
-    m.A = {-1.5 * Eigen::MatrixXd::Identity(3, 3)};
-    m.P = Eigen::MatrixXd::Identity(3, 3);
-    m.target = Eigen::Vector3d(target[0], target[1], target[2]);
-    m.scale = 0.1;
-    m.stability = pbd::seds::StabilityMode::Parametrised;
-    m.shaping.min_rate = 1.0;
-    m.shaping.rate_radius = 0.02;
-    m.stability_margin = -3.0;
-    model_out_.write(pbd::lab::to_msg(f, "safety_probe", clock().now_ns()));
+    model_out_.write(pbd::lab::to_msg(pbd::test::linear_ds_model("safety_probe", target), "safety_probe", clock().now_ns()));
   }
   void start_robot() { robot(pbd::msg::ROBOT_START, {}); }
   void move_joints(const pbd::ur::Vec6& q) { robot(pbd::msg::ROBOT_MOVE_JOINTS, q); }
