@@ -168,7 +168,7 @@ TEST(IdlText, ListsEveryTopicTypeOnce) {
 #undef PBD_TEST_NAME
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(pbd::idl::type_names(), expected);
-  EXPECT_EQ(expected.size(), 28u);   // 18 + SafetyControl (Sensing.idl) + RobotControl (Robot.idl) + ComponentHeartbeat (System.idl) + ExampleEvent + SimHand, SimGroundTruth (Simulation.idl) + ExecutorControl + LaunchEnd (System.idl) + RecordingControl, RecordingStatus (Recording.idl)
+  EXPECT_EQ(expected.size(), 29u);   // 18 + RelayHold (Execution.idl) + SafetyControl (Sensing.idl) + RobotControl (Robot.idl) + ComponentHeartbeat (System.idl) + ExampleEvent + SimHand, SimGroundTruth (Simulation.idl) + ExecutorControl + LaunchEnd (System.idl) + RecordingControl, RecordingStatus (Recording.idl)
   EXPECT_NE(pbd::idl::idl_text("pbd/msg/RobotState"), nullptr);
   EXPECT_EQ(pbd::idl::idl_text("pbd::msg::NoSuchType"), nullptr);
   EXPECT_EQ(std::string(pbd::idl::idl_text("pbd::msg::RobotState")).find("#include"), std::string::npos);

@@ -5,7 +5,8 @@
 // 150 ms state delay and a 300 ms stall (above it: the arm stops and stays stopped until the injector, as the
 // operator, starts it again), a force push and a jittered state stream. Each entry fires in its execution and is
 // published on perturbation/events (a probe reads them); the injector's table says every execution did what its entry
-// expects, and the perturbations changed the path where they should. DDS domain 35, ursim ports + 1800.
+// expects (the jittered stream too: the relay's notes on perturbation/holds keep the simulator in lockstep through its
+// holes), and the perturbations changed the path where they should. DDS domain 35, ursim ports + 1800.
 #include "../common/host_test_util.hpp"
 #include "../lab/sim_lab_util.hpp"
 
@@ -97,15 +98,6 @@ TEST(PerturbLab, EveryPerturbationKindChangesTheRunAsScheduledAndTheExecutorReco
     const auto& r = by[scenarios[i]];
     EXPECT_EQ(r[0], std::to_string(i)) << scenarios[i];
     EXPECT_EQ(r[15].find("not fired"), std::string::npos) << scenarios[i] << ": " << r[15];
-    if (scenarios[i] == "state_jitter_10_50ms" && r[4] != "1") {
-      // Known limit, reported and not asserted: the holes jitter leaves in the state stream make the lockstep
-      // simulator wait and then run free, and now and then the simulated time outruns the relayed states (a command
-      // refused as stale by the bridge, the executor stale): seen in 2 of about 15 runs. Its entry still fired and
-      // was published (checked here and below).
-      std::printf("note: %s: %s (the known jitter/lockstep limit, see components/perturb/README.md)\n",
-                  scenarios[i].c_str(), r[15].c_str());
-      continue;
-    }
     EXPECT_EQ(r[4], "1") << scenarios[i] << ": " << r[15];   // what the schedule expects
     EXPECT_EQ(r[2], "1") << scenarios[i];                    // converged in the end (after the restart if stopped)
     // final error: reported, bounded loosely: the executor stops steering once within its 0.5 mm tolerance, and a model

@@ -79,6 +79,7 @@ struct Relay {
   std::thread thread;
   std::string write_error;
   uint64_t write_errors = 0;
+  pbd::msg::RelayHold note;   // the last perturbation/holds note (its `withheld` counts on)
   void write(const pbd::raw::Sample& s) {
     std::string err;
     if (!writer->write(s, &err)) {
@@ -112,7 +113,9 @@ public:
         .write("target", &PerturbationInjector::target_out_, "task/target", pbd::QosSpec::latched(),
                "target jumps (and the original target after the execution)")
         .write("control", &PerturbationInjector::control_out_, "executor/control", pbd::QosSpec::event(),
-               "the operator's restart after an expected stop");
+               "the operator's restart after an expected stop")
+        .write("holds", &PerturbationInjector::holds_out_, "perturbation/holds", pbd::QosSpec::event(),
+               "every sample a relay withheld (held or dropped): a lockstep simulator does not wait for its answer");
   }
 
   void on_configure() override {
@@ -207,10 +210,27 @@ private:
         const int64_t now = clock().now_ns();
         r.line.release_due(now, [&](const pbd::raw::Sample& h) { r.write(h); });
         const Decision d = r.policy.arrive(now);
-        if (d.action == Decision::Action::Forward) r.write(s);
-        else if (d.action == Decision::Action::Hold) r.line.hold(s, d.release_ns);
+        if (d.action == Decision::Action::Forward) {
+          r.write(s);
+          continue;
+        }
+        if (d.action == Decision::Action::Hold) r.line.hold(s, d.release_ns);
+        note_withheld(r, d.action == Decision::Action::Drop, now);
       }
     }
+  }
+
+  // perturbation/holds: the sample will not reach the relay's readers in this step (written under r.mu, from the
+  // relay's thread, before the next sample is taken).
+  void note_withheld(Relay& r, bool dropped, int64_t now) {
+    r.note.schema_version(pbd::TopicTraits<pbd::msg::RelayHold>::schema_version);
+    r.note.robot_id(params().robot_id);
+    r.note.relay(ctx().name());
+    r.note.topic(r.in);
+    r.note.dropped(dropped);
+    r.note.withheld(r.note.withheld() + 1);
+    r.note.stamp_ns(now);
+    holds_out_.write(r.note);
   }
 
   void stop_relays() {
@@ -358,6 +378,7 @@ private:
   pbd::Output<pbd::msg::Perturbation> events_out_;
   pbd::Output<pbd::msg::Target> target_out_;
   pbd::Output<pbd::msg::ExecutorControl> control_out_;
+  pbd::Output<pbd::msg::RelayHold> holds_out_;
   std::mutex mu_;
   std::unique_ptr<Injector> core_;
   std::map<int32_t, std::vector<Vec3>> demos_;

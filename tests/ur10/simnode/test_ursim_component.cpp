@@ -1,7 +1,7 @@
 // The `ursim` component in compositions: closed loops with the ur10_bridge in lockstep on the simulator's time
 // (the result does not depend on the machine's load), two simulated robots in one composition (robot ids as
 // keys), the simulated hand in freedrive, the published clock followed by another process, and bad parameters.
-// DDS domains 80..89; controller ports 29999/30001-30004 + port_base 1000..1090.
+// DDS domains 80..89 (80-88 used); controller ports 29999/30001-30004 + port_base 1000..1090.
 #include "../../common/host_test_util.hpp"
 #include <pbd/component.hpp>
 #include <pbd/runtime.hpp>
@@ -50,7 +50,9 @@ public:
         .when_inactive()
         .write("twist", &SimTracker::twist_out_, "robot/cmd_twist", pbd::QosSpec::command(), "twist commands")
         .write("control", &SimTracker::control_out_, "robot/control", pbd::QosSpec::event(), "control requests")
-        .write("hand", &SimTracker::hand_out_, "sim/hand", pbd::QosSpec::state_stream(), "the simulated hand");
+        .write("hand", &SimTracker::hand_out_, "sim/hand", pbd::QosSpec::state_stream(), "the simulated hand")
+        .write("holds", &SimTracker::holds_out_, "perturbation/holds", pbd::QosSpec::event(),
+               "withheld states: the notes a perturbation relay writes");
   }
   void on_configure() override {
     state_in_.on_sample([this](const pbd::msg::RobotState& s, const pbd::SampleInfo&) { on_state(s); });
@@ -71,6 +73,14 @@ public:
     robots_[robot].goal = goal;
     robots_[robot].tracking = true;
   }
+  /// While tracking, every n-th state (n > 0) is not answered, as if a relay held it back; `note`: a RelayHold
+  /// note says so on perturbation/holds, as the relay does.
+  void withhold_every(int n, bool note) {
+    std::lock_guard<std::mutex> l(mu_);
+    withhold_every_ = n;
+    withhold_note_ = note;
+  }
+  bool holds_matched() const { return holds_out_.matched() > 0; }
   void untrack(const std::string& robot) {
     std::lock_guard<std::mutex> l(mu_);
     robots_[robot].tracking = false;
@@ -78,7 +88,7 @@ public:
   struct Robot {
     std::array<double, 3> goal{};
     bool tracking = false;
-    uint64_t states = 0, tracked_states = 0, commands = 0;
+    uint64_t states = 0, tracked_states = 0, commands = 0, withheld = 0;
     std::vector<std::pair<double, uint64_t>> tracked;   // controller time and bridge seq of each tracked state
     pbd::msg::RobotState last;
     pbd::msg::TwistCommand cmd;
@@ -128,6 +138,20 @@ private:
     if (!r.tracking) return;
     r.tracked.emplace_back(s.controller_time_s(), s.seq());
     ++r.tracked_states;
+    if (withhold_every_ > 0 && r.tracked_states % static_cast<uint64_t>(withhold_every_) == 0) {
+      ++r.withheld;
+      if (withhold_note_) {
+        pbd::msg::RelayHold h;
+        h.schema_version(pbd::msg::RelayHold_SCHEMA_VERSION);
+        h.robot_id(s.robot_id());
+        h.relay("tracker");
+        h.topic("robot/state");
+        h.withheld(r.withheld);
+        h.stamp_ns(clock().now_ns());
+        holds_out_.write(h);
+      }
+      return;
+    }
     const double kp = 4.0, vmax = 0.2;
     double v[3] = {kp * (r.goal[0] - s.tcp_pose().position().x()), kp * (r.goal[1] - s.tcp_pose().position().y()),
                    kp * (r.goal[2] - s.tcp_pose().position().z())};
@@ -153,7 +177,10 @@ private:
   pbd::Output<pbd::msg::TwistCommand> twist_out_;
   pbd::Output<pbd::msg::RobotControl> control_out_;
   pbd::Output<pbd::msg::SimHand> hand_out_;
+  pbd::Output<pbd::msg::RelayHold> holds_out_;
   std::mutex mu_;
+  int withhold_every_ = 0;
+  bool withhold_note_ = false;
   std::map<std::string, Robot> robots_;
   std::map<std::string, std::vector<TruthRow>> truths_;
   uint64_t control_seq_ = 0, hand_seq_ = 0;
@@ -394,6 +421,53 @@ TEST(UrSimComponent, LockstepClosedLoopAt500HzDoesNotDependOnLoad) {
   double worst = 0;
   for (size_t k = 0; k < steps; ++k) worst = std::max(worst, dist(quiet.rows[k].p, loaded.rows[k].p));
   EXPECT_LT(worst, 1e-3) << "trajectories of the quiet and the loaded run differ";
+}
+
+// A perturbation relay that holds back or drops a state leaves a step without an answer. Its note on
+// perturbation/holds ends that step's wait at once, so the simulator stays in lockstep: no wait times out and
+// the tracker still sees every state exactly once. Without the note each such step waits command_timeout_s and
+// then runs free by the wall clock (that is what made simulated time outrun a jittered state stream).
+TEST(UrSimComponent, ARelaysHoldEndsTheLockstepWaitOfItsStep) {
+  struct Run {
+    pbd::ursim::UrSimStats sim;
+    SimTracker::Robot robot;
+    double first_command_time = 0;
+  };
+  auto run = [](int domain, int64_t port_base, bool note, size_t steps) {
+    Lab lab(lab_composition_e(domain, port_base));
+    Run out;
+    if (!lab.tracker) return out;
+    EXPECT_TRUE(eventually([&] { return lab.tracker->holds_matched(); }));
+    lab.start_tracking("e", {0.05, 0.02, 0.03});
+    EXPECT_TRUE(eventually([&] { return from_first_command(lab.tracker->truths("e")).size() >= 10; }, 60s));
+    out.first_command_time = from_first_command(lab.tracker->truths("e")).front().time;
+    const pbd::ursim::UrSimStats before = lab.sim("e")->stats();
+    lab.tracker->withhold_every(note ? 4 : 50, note);
+    EXPECT_TRUE(eventually([&] { return from_first_command(lab.tracker->truths("e")).size() >= steps; }, 120s));
+    lab.tracker->withhold_every(0, false);
+    out.robot = lab.tracker->robot("e");
+    out.sim = lab.sim("e")->stats();
+    out.sim.command_timeouts -= before.command_timeouts;
+    out.sim.withheld_waits -= before.withheld_waits;
+    out.sim.relay_holds -= before.relay_holds;
+    lab.tracker->untrack("e");
+    return out;
+  };
+  const Run noted = run(87, 1080, true, 600);
+  ASSERT_GT(noted.robot.withheld, 100u);
+  EXPECT_EQ(noted.sim.command_timeouts, 0u);
+  EXPECT_EQ(noted.sim.relay_holds, noted.robot.withheld);
+  // Every withheld state ended its step's wait (a note that came after its step's answer would count for the next).
+  EXPECT_NEAR(static_cast<double>(noted.sim.withheld_waits), static_cast<double>(noted.robot.withheld), 2.0);
+  const Gaps g = gaps_after(noted.robot.tracked, noted.first_command_time, 0.002);
+  EXPECT_EQ(g.count, 0u) << "states missed while a relay withheld some: " << g.repeated << " repeated, " << g.skipped
+                         << " skipped:" << g.log;
+  // The same holes without the notes: each waits out command_timeout_s and the simulator runs free.
+  const Run silent = run(88, 1090, false, 400);
+  ASSERT_GT(silent.robot.withheld, 2u);
+  // (a hole that falls in a free-running step, or the last one still waiting when the stats are read, times nothing out)
+  EXPECT_GE(silent.sim.command_timeouts, silent.robot.withheld / 2);
+  EXPECT_EQ(silent.sim.withheld_waits, 0u);
 }
 
 // Two simulated robots and two bridges in one composition: robot ids are the instance keys of robot/state,

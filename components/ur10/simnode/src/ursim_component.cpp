@@ -57,6 +57,9 @@ void UrSim::declare(pbd::Declare<UrSim>& d) {
       .read("perturbation", &UrSim::perturbation_in_, "perturbation/events", pbd::QosSpec::event(),
             "PUSH perturbations for this robot displace the tool (displacement at once, velocity for duration_s)")
       .when_inactive()
+      .read("holds", &UrSim::holds_in_, "perturbation/holds", pbd::QosSpec::event(),
+            "a perturbation relay withheld a sample of this robot: the lockstep wait of that step ends (no answer comes)")
+      .when_inactive()
       .write("ground_truth", &UrSim::truth_out_, "sim/ground_truth", pbd::QosSpec::state_stream(),
              "exact joint state, command and stops after every control step")
       .when_inactive();
@@ -105,6 +108,10 @@ void UrSim::on_configure() {
     }
     teach_button_ = h.teach_button();
     hand_dirty_ = true;
+  });
+  holds_in_.on_sample([this](const pbd::msg::RelayHold& h, const pbd::SampleInfo&) {
+    if (!h.robot_id().empty() && h.robot_id() != params().robot_id) return;
+    relay_holds_.fetch_add(1, std::memory_order_release);
   });
   perturbation_in_.on_sample([this](const pbd::msg::Perturbation& e, const pbd::SampleInfo&) {
     if (e.kind() != pbd::msg::PERTURB_PUSH || (!e.robot_id().empty() && e.robot_id() != params().robot_id)) return;
@@ -171,7 +178,12 @@ void UrSim::on_shutdown() {
   log().info("simulated " + std::to_string(n) + " control steps" +
              (params().clock == "none" ? std::string()
                                        : " (clock: " + std::to_string(clock_ticks_.load()) + " ticks, " +
-                                             std::to_string(clock_timeouts_.load()) + " lockstep waits timed out)"));
+                                             std::to_string(clock_timeouts_.load()) + " lockstep waits timed out)") +
+             (params().wait_for_commands
+                  ? "; " + std::to_string(lockstep_waits_.load()) + " waits for a command: " +
+                        std::to_string(command_timeouts_.load()) + " timed out, " + std::to_string(withheld_waits_.load()) +
+                        " ended by a relay's hold"
+                  : std::string()));
 }
 
 int64_t UrSim::stamp_of(double t) const { return epoch_ns_ + static_cast<int64_t>(std::llround(t * 1e9)); }
@@ -208,6 +220,9 @@ void UrSim::run() {
         if (force_steps_ == 0) pushes_applied_.fetch_add(1, std::memory_order_relaxed);
       }
     }
+    // Read before the state leaves: a note for this state can never be missed (a late note for the state
+    // before, after its answer, counts here instead).
+    const uint64_t holds_at_emission = relay_holds_.load(std::memory_order_acquire);
     server_->step_once();
     const bool measuring = latency_ != nullptr;
     bool answered = false;   // measuring: the first command after this step's state has been read
@@ -238,8 +253,11 @@ void UrSim::run() {
       if (server_->command_sequence() != seen) streaming = true;   // a client commanded during the last step
       if (streaming) {
         lockstep_waits_.fetch_add(1, std::memory_order_relaxed);
-        if (server_->wait_for_command(p.command_timeout_s)) {
+        const Answer a = wait_for_answer(p.command_timeout_s, holds_at_emission);
+        if (a == Answer::Command) {
           note_command();
+        } else if (a == Answer::Withheld) {
+          withheld_waits_.fetch_add(1, std::memory_order_relaxed);   // still streaming: the next state is waited for
         } else {
           if (stop_.load()) break;
           streaming = false;   // it stopped streaming: run on by the wall clock until it commands again
@@ -266,6 +284,19 @@ void UrSim::run() {
       }
       now = pbd::ur10::net::monotonic_now();
     }
+  }
+}
+
+UrSim::Answer UrSim::wait_for_answer(double timeout_s, uint64_t holds_at_emission) {
+  // The relay's note arrives on a DDS thread, the command on the socket this thread polls: poll in short slices
+  // and look at the notes between them (a slice ends at once when a command arrives).
+  constexpr double kSlice = 0.0005;
+  const double deadline = pbd::ur10::net::monotonic_now() + timeout_s;
+  while (true) {
+    if (relay_holds_.load(std::memory_order_acquire) != holds_at_emission) return Answer::Withheld;
+    const double left = deadline - pbd::ur10::net::monotonic_now();
+    if (left <= 0 || stop_.load(std::memory_order_relaxed)) return Answer::Timeout;
+    if (server_->wait_for_command(std::min(left, kSlice))) return Answer::Command;
   }
 }
 
@@ -304,6 +335,8 @@ UrSimStats UrSim::stats() const {
   s.time_s = static_cast<double>(time_us_.load()) * 1e-6;
   s.lockstep_waits = lockstep_waits_.load();
   s.command_timeouts = command_timeouts_.load();
+  s.withheld_waits = withheld_waits_.load();
+  s.relay_holds = relay_holds_.load();
   s.clock_ticks = clock_ticks_.load();
   s.clock_timeouts = clock_timeouts_.load();
   s.hand_samples = hand_samples_.load();

@@ -5,13 +5,16 @@
 // whatever the lifecycle of its clients. What only a simulation has goes over DDS:
 //   sim/hand            (SimHand)        a person's hand on the tool and the teach button
 //   perturbation/events (Perturbation)   PUSH displaces the tool (the perturbation injector)
+//   perturbation/holds  (RelayHold)      a relay withheld a sample of this robot: no answer is coming for it
 //   sim/ground_truth    (SimGroundTruth) exact state after every control step, for tests and plots
 // Time:
 //   speed              real-time factor of the simulation when no client is streaming commands
 //   wait_for_commands  while a client streams speedl/speedj/... (or RTDE register) commands, every step waits
 //                      for the command that answers the last state sent (lockstep: a loaded machine slows the
 //                      simulation down instead of deciding the outcome); a client that stops streaming is
-//                      waited for once (command_timeout_s of wall time), then the simulation runs at `speed`
+//                      waited for once (command_timeout_s of wall time), then the simulation runs at `speed`;
+//                      a step whose state a perturbation relay withheld (perturbation/holds) ends its wait
+//                      there, so a relay's holes neither stall the lockstep nor let it run free
 //   clock              none | publish | lockstep: publish the simulated time on `clock_topic` after every
 //                      step, so processes with `clock: topic` follow it; lockstep also waits until every
 //                      follower process has run what fell due (pbd::ClockPublisher)
@@ -68,6 +71,8 @@ struct UrSimStats {
   double time_s = 0;                 ///< simulated controller time [s]
   uint64_t lockstep_waits = 0;       ///< steps that waited for a streaming client's command
   uint64_t command_timeouts = 0;     ///< waits that ended by command_timeout_s (the client stopped streaming)
+  uint64_t withheld_waits = 0;       ///< waits that ended because a relay withheld a sample (perturbation/holds)
+  uint64_t relay_holds = 0;          ///< perturbation/holds notes received for this robot
   uint64_t clock_ticks = 0;          ///< ticks published on the clock topic
   uint64_t clock_timeouts = 0;       ///< lockstep ticks that a follower did not acknowledge in time
   uint64_t hand_samples = 0;         ///< sim/hand samples applied
@@ -98,9 +103,14 @@ private:
   void stop();
   void run();
   void after_step();
+  enum class Answer { Command, Withheld, Timeout };
+  /// Waits up to `timeout_s` of wall time for a command after the last state, or for a relay's note (one more
+  /// than `holds_at_emission`) that it withheld a sample of this robot.
+  Answer wait_for_answer(double timeout_s, uint64_t holds_at_emission);
 
   pbd::Input<pbd::msg::SimHand> hand_in_;
   pbd::Input<pbd::msg::Perturbation> perturbation_in_;
+  pbd::Input<pbd::msg::RelayHold> holds_in_;
   pbd::Output<pbd::msg::SimGroundTruth> truth_out_;
 
   std::unique_ptr<SimController> ctl_;
@@ -128,6 +138,7 @@ private:
   std::atomic<uint64_t> steps_{0}, lockstep_waits_{0}, command_timeouts_{0}, clock_ticks_{0}, clock_timeouts_{0},
       hand_samples_{0}, pushes_applied_{0}, truths_{0};
   std::atomic<uint64_t> time_us_{0};
+  std::atomic<uint64_t> relay_holds_{0}, withheld_waits_{0};   // notes received; waits they ended
   std::atomic<std::size_t> clients_{0};
   std::atomic<bool> streaming_{false};
 };
