@@ -8,7 +8,7 @@ target_include_directories(pbd_recorder PUBLIC
 target_link_libraries(pbd_recorder PUBLIC pbd::seds PRIVATE pbd::warnings)
 target_compile_features(pbd_recorder PUBLIC cxx_std_17)
 pbd_export(pbd_recorder)
-install(FILES include/pbd/recorder/demo_recorder.hpp DESTINATION include/pbd/recorder)
+install(FILES include/pbd/recorder/demo_recorder.hpp include/pbd/recorder/segmentation_params.hpp DESTINATION include/pbd/recorder)
 
 # The `demo_recorder` component (DDS adapter), built into pbd::components_builtin with the framework.
 if(PBD_WITH_FRAMEWORK)

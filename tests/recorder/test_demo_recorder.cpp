@@ -546,3 +546,69 @@ TEST(Recorder, AnUnwritableFolderStillGivesTheDemonstration) {
   EXPECT_FALSE(out[0].write_error.empty());
   EXPECT_EQ(out[0].demo.length(), 500u);
 }
+
+// The segmentation parameters shared by demo_recorder and vision_demo_capture (one mapping, one declaration block):
+// every field reaches the RecorderConfig, the rest of the base configuration is kept, a bad segmentation is named.
+TEST(Recorder, SegmentationParamsMapOntoTheConfigAndKeepTheRest) {
+  SegmentationParams p;
+  const RecorderConfig defaults;
+  const RecorderConfig d = recorder_config(p);   // the defaults are RecorderConfig's
+  EXPECT_EQ(d.dataset, defaults.dataset);
+  EXPECT_EQ(d.segmentation, defaults.segmentation);
+  EXPECT_EQ(d.max_gap_s, defaults.max_gap_s);
+  EXPECT_EQ(d.onset_speed, defaults.onset_speed);
+  EXPECT_EQ(d.still_speed, defaults.still_speed);
+  EXPECT_EQ(d.still_time_s, defaults.still_time_s);
+  EXPECT_EQ(d.speed_filter_s, defaults.speed_filter_s);
+  EXPECT_EQ(d.return_distance, defaults.return_distance);
+  EXPECT_EQ(d.max_duration_s, defaults.max_duration_s);
+  EXPECT_NO_THROW(validate(d));
+
+  p.dataset = "ds";
+  p.dataset_dir = "/tmp/x";
+  p.segmentation = "motion";
+  p.auto_save = false;
+  p.min_samples = 17;
+  p.min_duration_s = 0.7;
+  p.max_duration_s = 9.0;
+  p.max_gap_s = 0.3;
+  p.onset_speed = 0.09;
+  p.onset_time_s = 0.2;
+  p.still_speed = 0.04;
+  p.still_time_s = 0.6;
+  p.speed_filter_s = 0.15;
+  p.return_distance = 0.2;
+  RecorderConfig base;
+  base.robot_id = "arm7";
+  base.expected_rate_hz = 30;
+  base.allow_outside_freedrive = true;
+  base.teach_button_bit = 5;
+  const RecorderConfig c = recorder_config(p, base);
+  EXPECT_EQ(c.dataset, "ds");
+  EXPECT_EQ(c.dataset_dir, "/tmp/x");
+  EXPECT_EQ(c.segmentation, Segmentation::Motion);
+  EXPECT_FALSE(c.auto_save);
+  EXPECT_EQ(c.min_samples, 17);
+  EXPECT_EQ(c.min_duration_s, 0.7);
+  EXPECT_EQ(c.max_duration_s, 9.0);
+  EXPECT_EQ(c.max_gap_s, 0.3);
+  EXPECT_EQ(c.onset_speed, 0.09);
+  EXPECT_EQ(c.onset_time_s, 0.2);
+  EXPECT_EQ(c.still_speed, 0.04);
+  EXPECT_EQ(c.still_time_s, 0.6);
+  EXPECT_EQ(c.speed_filter_s, 0.15);
+  EXPECT_EQ(c.return_distance, 0.2);
+  EXPECT_EQ(c.robot_id, "arm7");
+  EXPECT_EQ(c.expected_rate_hz, 30);
+  EXPECT_TRUE(c.allow_outside_freedrive);
+  EXPECT_EQ(c.teach_button_bit, 5);
+
+  p.segmentation = "by_magic";
+  try {
+    (void)recorder_config(p);
+    FAIL() << "an unknown segmentation was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("by_magic"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("segmentation"), std::string::npos) << e.what();
+  }
+}

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -68,6 +69,24 @@ Segmentation parse_segmentation(const std::string& name) {
   if (name == "motion") return Segmentation::Motion;
   throw std::invalid_argument("recorder parameter segmentation = '" + name +
                               "': must be one of manual, teach_button, motion");
+}
+
+RecorderConfig recorder_config(const SegmentationParams& p, RecorderConfig c) {
+  c.dataset = p.dataset;
+  c.dataset_dir = p.dataset_dir;
+  c.segmentation = parse_segmentation(p.segmentation);
+  c.auto_save = p.auto_save;
+  c.min_samples = static_cast<int>(std::clamp<int64_t>(p.min_samples, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+  c.min_duration_s = p.min_duration_s;
+  c.max_duration_s = p.max_duration_s;
+  c.max_gap_s = p.max_gap_s;
+  c.onset_speed = p.onset_speed;
+  c.onset_time_s = p.onset_time_s;
+  c.still_speed = p.still_speed;
+  c.still_time_s = p.still_time_s;
+  c.speed_filter_s = p.speed_filter_s;
+  c.return_distance = p.return_distance;
+  return c;
 }
 
 const char* to_string(Refusal r) {

@@ -5,30 +5,20 @@
 #include <pbd/component.hpp>
 #include <pbd/lab/conversions.hpp>
 #include <pbd/recorder/demo_recorder.hpp>
+#include <pbd/recorder/segmentation_params.hpp>
 #include <pbd/topic_traits.hpp>
 
 #include <memory>
 
 namespace pbd::recorder {
 
-struct DemoRecorderParams {
-  std::string dataset = "demo";
+/// The segmentation parameters (SegmentationParams, declared by pbd/recorder/segmentation_params.hpp, shared with
+/// vision_demo_capture) and the robot's.
+struct DemoRecorderParams : SegmentationParams {
   std::string robot_id = "ur10";
-  std::string dataset_dir;
-  std::string segmentation = "manual";
   std::string space = "tcp";
-  bool auto_save = true;
   bool allow_outside_freedrive = false;
-  int64_t min_samples = 10;
-  double min_duration_s = 0.5;
-  double max_duration_s = 120.0;
-  double max_gap_s = 0.05;
   double expected_rate_hz = 125.0;
-  double onset_speed = 0.02;
-  double onset_time_s = 0.1;
-  double still_speed = 0.005;
-  double still_time_s = 0.5;
-  double return_distance = 0.05;
 };
 
 /// robot/state as the recorder reads it: best effort like every state stream, but a queue of 256 samples (0.5 s at
@@ -47,26 +37,12 @@ public:
     d.type("demo_recorder", "Records demonstrations from robot/state (TCP pose, joints) segmented by recorder/control, "
                             "the teach button or motion onset/stillness; publishes each on demos/raw and writes it "
                             "to the dataset folder at once; refuses bad takes by index with the reason")
-        .param("dataset", &Params::dataset, "dataset of hands-free takes and of controls that name none")
         .param("robot_id", &Params::robot_id, "robot whose state is recorded (robot/state key)")
-        .param("dataset_dir", &Params::dataset_dir, "root folder of the datasets (<dir>/<dataset>/demo_NNNN.csv); empty: no files")
-        .choice("segmentation", &Params::segmentation, {"manual", "teach_button", "motion"},
-                "how takes start and stop besides recorder/control")
         .choice("space", &Params::space, {"tcp", "joints"}, "what demos/raw positions hold: TCP position (dim 3) or joints (dim 6)")
-        .param("auto_save", &Params::auto_save, "publish and write each accepted take at once (false: wait for SAVE)")
         .param("allow_outside_freedrive", &Params::allow_outside_freedrive, "accept samples taken outside freedrive")
-        .param("min_samples", &Params::min_samples, "1", 3.0, 1e7, "fewest samples of a take")
-        .param("min_duration_s", &Params::min_duration_s, "s", 0.0, 3600.0, "shortest take")
-        .param("max_duration_s", &Params::max_duration_s, "s", 0.01, 3600.0, "longest take (bounds the buffers)")
-        .param("max_gap_s", &Params::max_gap_s, "s", 1e-4, 10.0, "largest time between two state samples of a take")
-        .param("expected_rate_hz", &Params::expected_rate_hz, "Hz", 1.0, 2000.0, "state rate the buffers are reserved for")
-        .param("onset_speed", &Params::onset_speed, "m/s", 1e-4, 2.0, "motion segmentation: speed that starts a take")
-        .param("onset_time_s", &Params::onset_time_s, "s", 0.0, 10.0, "motion segmentation: for this long")
-        .param("still_speed", &Params::still_speed, "m/s", 1e-5, 1.0, "motion segmentation: speed below which the arm is still")
-        .param("still_time_s", &Params::still_time_s, "s", 0.001, 10.0, "motion segmentation: for this long")
-        .param("return_distance", &Params::return_distance, "m", 0.0, 10.0,
-               "motion segmentation: a take ending farther from the dataset's mean end is a return move (0: off)")
-        .read("state", &DemoRecorderComponent::state_in_, "robot/state", recorder_state_qos(), "robot state samples")
+        .param("expected_rate_hz", &Params::expected_rate_hz, "Hz", 1.0, 2000.0, "state rate the buffers are reserved for");
+    declare_segmentation_params(d, {{"manual", "teach_button", "motion"}, "arm", "state samples"});
+    d.read("state", &DemoRecorderComponent::state_in_, "robot/state", recorder_state_qos(), "robot state samples")
         .read("control", &DemoRecorderComponent::control_in_, "recorder/control", pbd::QosSpec::event(),
               "start / stop / discard / save")
         .write("demos", &DemoRecorderComponent::demos_out_, "demos/raw", pbd::QosSpec::latched(),
@@ -75,23 +51,10 @@ public:
 
   void on_configure() override {
     const Params& p = params();
-    RecorderConfig c;
-    c.dataset = p.dataset;
+    RecorderConfig c = recorder_config(p);   // throws std::invalid_argument naming a bad segmentation
     c.robot_id = p.robot_id;
-    c.dataset_dir = p.dataset_dir;
-    c.segmentation = parse_segmentation(p.segmentation);
-    c.auto_save = p.auto_save;
     c.allow_outside_freedrive = p.allow_outside_freedrive;
-    c.min_samples = static_cast<int>(p.min_samples);
-    c.min_duration_s = p.min_duration_s;
-    c.max_duration_s = p.max_duration_s;
-    c.max_gap_s = p.max_gap_s;
     c.expected_rate_hz = p.expected_rate_hz;
-    c.onset_speed = p.onset_speed;
-    c.onset_time_s = p.onset_time_s;
-    c.still_speed = p.still_speed;
-    c.still_time_s = p.still_time_s;
-    c.return_distance = p.return_distance;
     rec_ = std::make_unique<DemoRecorder>(c);   // throws std::invalid_argument naming the parameter
     joints_ = p.space == "joints";
     state_in_.on_sample([this](const pbd::msg::RobotState& s, const pbd::SampleInfo&) {

@@ -8,6 +8,7 @@
 #include <pbd/lab/conversions.hpp>
 #include <pbd/msg/Sensing.h>
 #include <pbd/msg/Training.h>
+#include <pbd/recorder/segmentation_params.hpp>
 #include <pbd/topic_traits.hpp>
 #include <pbd/vision/capture.hpp>
 
@@ -16,7 +17,20 @@
 
 namespace pbd::vision {
 
-struct VisionDemoCaptureParams {
+/// The segmentation parameters (recorder::SegmentationParams, declared by pbd/recorder/segmentation_params.hpp as
+/// for demo_recorder) at the defaults of a ball tracked at 30 Hz, and the camera's.
+struct VisionDemoCaptureParams : recorder::SegmentationParams {
+  VisionDemoCaptureParams() {
+    dataset = "vision";
+    segmentation = "motion";
+    max_duration_s = 60.0;
+    max_gap_s = 0.5;
+    onset_speed = 0.06;
+    still_speed = 0.025;
+    still_time_s = 0.4;
+    speed_filter_s = 0.1;
+    return_distance = 0.1;
+  }
   std::string camera_id;                      // empty: any
   std::vector<double> camera_pose;            // x, y, z, rx, ry, rz: the camera's optical frame in the base frame
   double calibration_residual = 0;            // of camera_pose [m], logged; 0: not given
@@ -25,20 +39,6 @@ struct VisionDemoCaptureParams {
   int64_t background_frames = 10;
   double foreground_margin = 0.05;
   int64_t search_radius_px = 60;
-  std::string dataset = "vision";
-  std::string dataset_dir;
-  std::string segmentation = "motion";
-  bool auto_save = true;
-  int64_t min_samples = 10;
-  double min_duration_s = 0.5;
-  double max_duration_s = 60.0;
-  double max_gap_s = 0.5;
-  double onset_speed = 0.06;
-  double onset_time_s = 0.1;
-  double still_speed = 0.025;
-  double still_time_s = 0.4;
-  double speed_filter_s = 0.1;
-  double return_distance = 0.1;
   int64_t train_after = 0;                    // 0: never
 };
 
@@ -58,25 +58,11 @@ public:
         .param("background_frames", &Params::background_frames, "1", 1.0, 1000.0, "first frames averaged into the background (nobody's hand in view)")
         .param("foreground_margin", &Params::foreground_margin, "m", 0.0, 1.0, "nearer than the background by this (+ noise): foreground")
         .param("search_radius_px", &Params::search_radius_px, "px", 0.0, 640.0, "tracking window around the last detection (0: whole frame)")
-        .param("dataset", &Params::dataset, "dataset of hands-free takes and of controls that name none")
-        .param("dataset_dir", &Params::dataset_dir, "root folder of the datasets (<dir>/<dataset>/demo_NNNN.csv); empty: no files")
-        .choice("segmentation", &Params::segmentation, {"manual", "motion"}, "how takes start and stop besides recorder/control")
-        .param("auto_save", &Params::auto_save, "publish and write each accepted take at once (false: wait for SAVE)")
-        .param("min_samples", &Params::min_samples, "1", 3.0, 1e7, "fewest samples of a take")
-        .param("min_duration_s", &Params::min_duration_s, "s", 0.0, 3600.0, "shortest take")
-        .param("max_duration_s", &Params::max_duration_s, "s", 0.01, 3600.0, "longest take")
-        .param("max_gap_s", &Params::max_gap_s, "s", 1e-3, 10.0, "largest time between two tracked frames of a take (the ball lost)")
-        .param("onset_speed", &Params::onset_speed, "m/s", 1e-4, 2.0, "motion segmentation: speed that starts a take")
-        .param("onset_time_s", &Params::onset_time_s, "s", 0.0, 10.0, "motion segmentation: for this long")
-        .param("still_speed", &Params::still_speed, "m/s", 1e-5, 1.0, "motion segmentation: speed below which the hand is still")
-        .param("still_time_s", &Params::still_time_s, "s", 0.001, 10.0, "motion segmentation: for this long")
-        .param("speed_filter_s", &Params::speed_filter_s, "s", 0.0, 2.0, "time constant of the speed low-pass (tracking noise)")
-        .param("return_distance", &Params::return_distance, "m", 0.0, 10.0,
-               "motion segmentation: a take ending farther from the dataset's mean end is a return move (0: off)")
         .param("train_after", &Params::train_after, "1", 0.0, 1000.0,
                "after this many saved demonstrations request training once (trainer/request, model named after the "
-               "dataset; 0: never, e.g. `pbd train --watch` asks)")
-        .read("depth", &VisionDemoCapture::depth_in_, "kinect/depth", pbd::QosSpec::large_frame(), "depth frames")
+               "dataset; 0: never, e.g. `pbd train --watch` asks)");
+    recorder::declare_segmentation_params(d, {{"manual", "motion"}, "hand", "tracked frames"});
+    d.read("depth", &VisionDemoCapture::depth_in_, "kinect/depth", pbd::QosSpec::large_frame(), "depth frames")
         .read("control", &VisionDemoCapture::control_in_, "recorder/control", pbd::QosSpec::event(),
               "start / stop / discard / save (as for demo_recorder)")
         .write("demos", &VisionDemoCapture::demos_out_, "demos/raw", pbd::QosSpec::latched(),
@@ -99,22 +85,7 @@ public:
     c.background_frames = static_cast<int>(p.background_frames);
     c.foreground_margin = p.foreground_margin;
     c.search_radius_px = static_cast<int>(p.search_radius_px);
-    recorder::RecorderConfig& r = c.recorder;
-    r.dataset = p.dataset;
-    r.robot_id.clear();
-    r.dataset_dir = p.dataset_dir;
-    r.segmentation = recorder::parse_segmentation(p.segmentation);
-    r.auto_save = p.auto_save;
-    r.min_samples = static_cast<int>(p.min_samples);
-    r.min_duration_s = p.min_duration_s;
-    r.max_duration_s = p.max_duration_s;
-    r.max_gap_s = p.max_gap_s;
-    r.onset_speed = p.onset_speed;
-    r.onset_time_s = p.onset_time_s;
-    r.still_speed = p.still_speed;
-    r.still_time_s = p.still_time_s;
-    r.speed_filter_s = p.speed_filter_s;
-    r.return_distance = p.return_distance;
+    c.recorder = recorder::recorder_config(p, c.recorder);   // the segmentation; expected_rate_hz 30 kept
     cap_ = std::make_unique<VisionCapture>(c);   // throws std::invalid_argument naming the field
     log().info(p.calibration_residual > 0
                    ? "camera pose calibrated with a largest residual of " + std::to_string(p.calibration_residual * 1000) + " mm"

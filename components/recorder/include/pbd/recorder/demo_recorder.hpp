@@ -90,6 +90,30 @@ struct RecorderConfig {
 /// Throws std::invalid_argument naming the field, its value and the limit.
 void validate(const RecorderConfig& config);
 
+/// The segmentation parameters that every demonstration source shares (the `demo_recorder` and the
+/// `vision_demo_capture` components: one declaration block, `pbd/recorder/segmentation_params.hpp`). A component's
+/// parameter struct derives from it and may change the defaults in its constructor; these are RecorderConfig's.
+struct SegmentationParams {
+  std::string dataset = "demo";
+  std::string dataset_dir;
+  std::string segmentation = "manual";   ///< parse_segmentation()
+  bool auto_save = true;
+  int64_t min_samples = 10;
+  double min_duration_s = 0.5;
+  double max_duration_s = 120.0;
+  double max_gap_s = 0.05;
+  double onset_speed = 0.02;
+  double onset_time_s = 0.1;
+  double still_speed = 0.005;
+  double still_time_s = 0.5;
+  double speed_filter_s = 0.03;
+  double return_distance = 0.05;
+};
+/// `base` with its segmentation fields set from `params` (the others, robot_id, allow_outside_freedrive,
+/// expected_rate_hz, teach button, kept). Throws std::invalid_argument for an unknown segmentation; validate()
+/// checks the rest when the recorder is constructed.
+RecorderConfig recorder_config(const SegmentationParams& params, RecorderConfig base = {});
+
 /// A recorded demonstration (the IDL Demonstration's fields, plus orientation and joints). Sample-major arrays:
 /// element (sample i, coordinate c) at i*dim + c.
 struct Demonstration {
