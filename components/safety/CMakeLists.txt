@@ -15,6 +15,6 @@ install(DIRECTORY include/pbd/safety DESTINATION include/pbd)
 # The `safety_monitor` component (DDS adapter), built into pbd::components_builtin with the framework.
 if(PBD_WITH_FRAMEWORK)
   add_library(pbd_safety_monitor_component STATIC src/safety_monitor_component.cpp)
-  target_link_libraries(pbd_safety_monitor_component PUBLIC pbd::runtime pbd::safety PRIVATE pbd::warnings)
+  target_link_libraries(pbd_safety_monitor_component PUBLIC pbd::runtime pbd::safety pbd::scene PRIVATE pbd::warnings)
   target_link_libraries(pbd_components_builtin INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,pbd_safety_monitor_component>")
 endif()

@@ -1,6 +1,6 @@
 # pbd::scene — synthetic Kinect depth scenes of the workcell (room, robot capsules, walking people) and
 # fakenect dump folders (writer and reader). No DDS.
-add_library(pbd_scene SHARED src/scene.cpp src/dump.cpp)
+add_library(pbd_scene SHARED src/scene.cpp src/dump.cpp src/background_dump.cpp)
 add_library(pbd::scene ALIAS pbd_scene)
 set_target_properties(pbd_scene PROPERTIES EXPORT_NAME scene OUTPUT_NAME pbd_scene)
 target_include_directories(pbd_scene PUBLIC

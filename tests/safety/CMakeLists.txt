@@ -1,6 +1,6 @@
 # Tests of the Kinect safety libraries (label `safety`): the separation formula and monitor core,
 # synthetic scenes and fakenect dumps, and (with libfreenect) replay through the real libfreenect path.
-pbd_add_gtest(pbd_test_safety_core test_separation.cpp test_monitor.cpp
+pbd_add_gtest(pbd_test_safety_core test_separation.cpp test_monitor.cpp test_background_dump.cpp
   LIBS pbd::safety pbd::scene LABELS safety)
 pbd_add_gtest(pbd_test_safety_scene test_scene.cpp
   LIBS pbd::scene LABELS safety)
@@ -23,7 +23,7 @@ endif()
 # simulated UR10: scene_camera + safety_monitor (own processes) + executor (domain 25, ursim port_base 1700). They
 # hold the CTest lock sim_lab (one lockstep lab at a time).
 if(PBD_WITH_FRAMEWORK)
-  pbd_add_gtest(safety_lab_tests test_safety_lab.cpp test_kinect_camera.cpp test_scene_cli.cpp
+  pbd_add_gtest(safety_lab_tests test_safety_lab.cpp test_kinect_camera.cpp test_scene_cli.cpp test_monitor_dump.cpp
     LIBS pbd::components_builtin pbd::runtime pbd::lab_msgs pbd::scene_file pbd::perturb LABELS safety PROPERTIES RESOURCE_LOCK sim_lab)
   target_compile_definitions(safety_lab_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>" PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(safety_lab_tests pbd)

@@ -284,6 +284,46 @@ bool SafetyMonitor::add_background_frame(const DepthImageView& frame, const Robo
   return true;
 }
 
+bool SafetyMonitor::add_empty_frame(const DepthImageView& frame) noexcept {
+  if (!frame_ok(frame)) return false;
+  const int N = cfg_.width * cfg_.height;
+  for (int i = 0; i < N; ++i) {
+    const float z = z_lut_[frame.data[i]];
+    if (z <= 0) continue;
+    bg_max_[i] = std::max(bg_max_[i], z);
+    bg_sum_[i] += z;
+    if (bg_count_[i] < 65535) ++bg_count_[i];
+  }
+  ++bg_frames_;
+  return true;
+}
+
+int SafetyMonitor::robot_base_points(const DepthImageView& frame) const noexcept {
+  if (!frame_ok(frame)) return 0;
+  std::array<Capsule, 9> caps{};
+  arm_capsules(ur::Vec6{}, caps);   // capsule 0, the base, is the same at every joint position
+  const Capsule& base = caps[0];
+  const auto& R = cfg_.camera_to_base.R;
+  const Vec3& t = cfg_.camera_to_base.p;
+  const int W = cfg_.width, H = cfg_.height;
+  int n = 0;
+  for (int v = 0; v < H; ++v) {
+    const double ry = ray_y_[v];
+    const Vec3 row{R[0][1] * ry + R[0][2], R[1][1] * ry + R[1][2], R[2][1] * ry + R[2][2]};
+    for (int u = 0; u < W; ++u) {
+      const float z = z_lut_[frame.data[v * W + u]];
+      if (z <= 0) continue;
+      const double rx = ray_x_[u];
+      const Vec3 p{t[0] + z * (R[0][0] * rx + row[0]), t[1] + z * (R[1][0] * rx + row[1]), t[2] + z * (R[2][0] * rx + row[2])};
+      const double tol = cfg_.filter.noise_sigmas * depth_noise_sigma(z) + depth_resolution(z, cfg_.unit);
+      if (p[2] < std::min(base.a[2], base.b[2]) + tol + 0.02) continue;   // the mounting plane (the floor)
+      const double r = base.radius + tol;
+      if (point_segment_sq(p, base.a, base.b) < r * r) ++n;
+    }
+  }
+  return n;
+}
+
 void SafetyMonitor::finish_background() {
   if (bg_frames_ == 0) throw std::invalid_argument("background: no frame was added (add_background_frame before finish_background)");
   const int N = cfg_.width * cfg_.height;

@@ -4,7 +4,8 @@
 //   (deadline QoS: a reader is told when the monitor goes silent; the executor stops on a missing status).
 // Background: learned from the first `background_frames` frames after configure/activation (the workcell must be
 // empty of people then; the arm may move — each frame is taken with the robot state of its moment); until then the
-// status is Stop ("learning the background"). Calibration: `camera_pose` (camera-to-base, [x, y, z, rx, ry, rz])
+// status is Stop ("learning the background"). With `background_dump` (a fakenect dump folder of the empty workcell
+// without the arm) it is learned from that folder at configure instead, and the frames after activation are not. Calibration: `camera_pose` (camera-to-base, [x, y, z, rx, ry, rz])
 // and `calibration_residual` (> 0, required: the sensor uncertainty Z_d is never silently 0).
 // Faults latch (zone Stop, scale 0, sensor_ok false) until an explicit SAFETY_RESTART on safety/control or the
 // lifecycle (deactivate + activate); the executor, which latches on sensor_ok false, is then started again with
@@ -17,6 +18,7 @@
 #include <pbd/msg/Robot.h>
 #include <pbd/msg/Sensing.h>
 #include <pbd/safety/monitor.hpp>
+#include <pbd/scene/background_dump.hpp>
 #include <pbd/topic_traits.hpp>
 
 #include <chrono>
@@ -36,6 +38,7 @@ struct SafetyMonitorParams {
   std::vector<double> tcp{0, 0, 0, 0, 0, 0};       // TCP offset in the flange frame [m, rad]
   double tool_radius = 0;                          // > 0: a tool capsule flange -> TCP [m]
   int64_t background_frames = 30;                  // frames of the empty cell learned after activation
+  std::string background_dump;                     // a fakenect dump folder of the empty cell (wins over background_frames)
   double status_rate_hz = 100;                     // tick rate between frames [Hz]
   // separation (ISO/TS 15066)
   double reaction_time_s = 0.15;
@@ -77,7 +80,10 @@ public:
         .param("tcp", &Params::tcp, "m, rad", -7.0, 7.0, "TCP offset in the flange frame")
         .param("tool_radius", &Params::tool_radius, "m", 0.0, 0.5, "> 0: a tool capsule flange -> TCP is part of the arm")
         .param("background_frames", &Params::background_frames, "1", 1.0, 10000.0,
-               "frames of the empty workcell learned after activation (nobody in view)")
+               "frames of the empty workcell learned after activation (nobody in view); not used with background_dump")
+        .param("background_dump", &Params::background_dump,
+               "fakenect dump folder of the empty workcell, no people and no arm in view (`pbd scene FILE --background -o DIR`): "
+               "the background is learned from it at configure, instead of from the frames after activation; empty: those")
         .param("status_rate_hz", &Params::status_rate_hz, "Hz", 1.0, 1000.0, "safety/status rate between frames (fault checks)")
         .param("reaction_time_s", &Params::reaction_time_s, "s", 0.0, 5.0, "T_r: sensing + processing + command")
         .param("deceleration", &Params::deceleration, "m/s^2", 0.01, 20.0,
@@ -152,6 +158,14 @@ public:
     c.faults.processing_deadline = p.processing_deadline_s;
     c.faults.robot_state_max_age = p.robot_state_max_age_s;
     monitor_ = std::make_unique<SafetyMonitor>(c, clock().now_ns());   // throws std::invalid_argument naming the field
+    bg_frames_ = 0;
+    if (!p.background_dump.empty()) {   // throws std::invalid_argument naming the folder / file: configure fails
+      const scene::BackgroundDumpReport b = scene::learn_background_from_dump(*monitor_, p.background_dump);
+      char line[200];
+      std::snprintf(line, sizeof line, "background learned from the dump %s: %d frames, %.1f %% of the pixels known "
+                    "(background_frames not used)", p.background_dump.c_str(), b.frames, 100 * b.coverage);
+      log().info(line);
+    }
     status_.schema_version(pbd::TopicTraits<pbd::msg::SafetyStatus>::schema_version);
     status_.robot_id(p.robot_id);
     status_.monitor(ctx().name());

@@ -82,7 +82,10 @@ std::vector<DumpFrame> read_fakenect_dump(const std::string& dir) {
     std::getline(f, header);
     int w = 0, h = 0, maxval = 0;
     if (std::sscanf(header.c_str(), "P5 %d %d %d", &w, &h, &maxval) != 3 || w <= 0 || h <= 0 || maxval != 65535)
-      throw std::runtime_error("fakenect dump: " + path + ": bad header '" + header + "' (expected 'P5 640 480 65535')");
+      throw std::runtime_error("fakenect dump: " + path + ": bad header '" + header.substr(0, 40) + "' (expected 'P5 640 480 65535')");
+    if (w > kMaxDumpSide || h > kMaxDumpSide)
+      throw std::runtime_error("fakenect dump: " + path + ": header says " + std::to_string(w) + "x" + std::to_string(h) +
+                               ", larger than " + std::to_string(kMaxDumpSide) + " on a side (a Kinect's depth is 640x480)");
     const std::size_t n = static_cast<std::size_t>(w) * h;
     std::vector<unsigned char> bytes(2 * n);
     f.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
@@ -92,6 +95,9 @@ std::vector<DumpFrame> read_fakenect_dump(const std::string& dir) {
     DumpFrame fr;
     fr.walltime = wall;
     fr.timestamp = ts;
+    fr.width = w;
+    fr.height = h;
+    fr.file = path;
     fr.depth.resize(n);
     for (std::size_t i = 0; i < n; ++i) fr.depth[i] = static_cast<std::uint16_t>(bytes[2 * i] | (bytes[2 * i + 1] << 8));
     out.push_back(std::move(fr));

@@ -19,7 +19,9 @@ int run_scene(const pbd::cli::Args& args);
 
 const pbd::cli::Command reg{
     "scene", "synthetic Kinect scenes: write a fakenect dump, or publish frames on kinect/depth",
-    "  pbd scene FILE -o DIR [--duration S]                  render FILE's scene into a fakenect dump folder DIR\n"
+    "  pbd scene FILE -o DIR [--duration S] [--background]   render FILE's scene into a fakenect dump folder DIR;\n"
+    "                                                        --background: the empty workcell (no people, the arm\n"
+    "                                                        out of view) for the safety_monitor's background_dump\n"
     "  pbd scene FILE --publish [--duration S] [--domain N | --composition FILE [--machine M]]\n"
     "                                                        publish the frames on kinect/depth at the file's rate\n"
     "  pbd scene FILE --camera-pose                          print the camera-to-base pose (safety_monitor camera_pose)\n"
@@ -34,7 +36,7 @@ int run_scene(const pbd::cli::Args& all) {
   pbd::inspect::Target target;
   if (!pbd::cli::fw::target_options(reg, all, target, args, rc)) return rc;
   std::string file, out;
-  bool publish = false, pose = false;
+  bool publish = false, pose = false, background = false;
   double duration = -1;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -51,6 +53,8 @@ int run_scene(const pbd::cli::Args& all) {
       publish = true;
     } else if (a == "--camera-pose") {
       pose = true;
+    } else if (a == "--background") {
+      background = true;
     } else if (!a.empty() && a[0] == '-') {
       return pbd::cli::usage_error(reg, "unknown option " + a);
     } else if (file.empty()) {
@@ -63,7 +67,13 @@ int run_scene(const pbd::cli::Args& all) {
   if (static_cast<int>(!out.empty()) + static_cast<int>(publish) + static_cast<int>(pose) != 1)
     return pbd::cli::usage_error(reg, "give exactly one of -o DIR, --publish, --camera-pose");
 
-  const pbd::scene::SceneFile f = pbd::scene::load_scene_file(file);   // errors: file, line, key (exit 1)
+  if (background && out.empty()) return pbd::cli::usage_error(reg, "--background writes a dump: give -o DIR");
+  pbd::scene::SceneFile f = pbd::scene::load_scene_file(file);   // errors: file, line, key (exit 1)
+  if (background) {   // the empty workcell: what a background dump must show (pbd/scene/background_dump.hpp)
+    f.scene.people.clear();
+    f.scene.objects.clear();
+    f.scene.robot.visible = false;
+  }
   if (duration < 0) duration = f.duration_s;
   const int frames = static_cast<int>(std::floor(duration * f.rate_hz + 1e-9));
   if (pose) {
@@ -81,7 +91,8 @@ int run_scene(const pbd::cli::Args& all) {
       w.add_depth(img.data(), 1.0 + t, static_cast<std::uint32_t>(std::llround(t * 1e7)));
     }
     w.finish();
-    std::cout << "wrote " << frames << " frames (" << duration << " s at " << f.rate_hz << " Hz) to " << out << "\n";
+    std::cout << "wrote " << frames << " frames (" << duration << " s at " << f.rate_hz << " Hz" <<
+        (background ? ", the empty workcell: no people, no arm" : "") << ") to " << out << "\n";
     return 0;
   }
   // --publish: the scene_camera component, the arm at the file's q, stopping after the duration.

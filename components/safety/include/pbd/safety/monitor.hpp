@@ -159,6 +159,15 @@ class SafetyMonitor {
   /// every pixel sees past the moving links. Returns false for a frame of the wrong size / unit.
   /// Allocation-free.
   bool add_background_frame(const DepthImageView& frame, const RobotState& robot) noexcept;
+  /// Accumulates one frame of a background recording without robot state: a fakenect dump of the empty
+  /// workcell with neither people nor the arm in view (`pbd scene FILE --background`). No self-filter: every
+  /// reading is background. Returns false for a frame of the wrong size / unit. Allocation-free. Check it
+  /// with robot_base_points() first: an arm in such a frame would hide whatever later stands behind it.
+  bool add_empty_frame(const DepthImageView& frame) noexcept;
+  /// Valid readings of `frame` on the robot's base: inside its link capsule (which no joint moves), inflated
+  /// by 3 noise sigmas + one disparity step, and above the mounting plane by that much + 2 cm (the floor
+  /// around the base is not the base). Near 0 when the arm is not in view; hundreds when it is.
+  int robot_base_points(const DepthImageView& frame) const noexcept;
   /// Builds the per-pixel thresholds: the mean of the readings away from the arm where a pixel has
   /// background_min_frames of them; else the farthest reading seen (pixels always next to or behind the
   /// arm: the floor around the base, the base itself); else unknown (max_range: anything seen there is

@@ -17,7 +17,9 @@ namespace pbd::scene {
 struct DumpFrame {
   double walltime = 0;             ///< [s]
   std::uint32_t timestamp = 0;     ///< device timestamp
-  std::vector<std::uint16_t> depth;   ///< 640*480 raw disparity
+  int width = 0, height = 0;       ///< of the file's header (a Kinect's: 640x480)
+  std::string file;                ///< path of the file it was read from
+  std::vector<std::uint16_t> depth;   ///< width*height raw disparity
 };
 
 /// Streams frames into a dump folder (created if missing; an existing INDEX.txt is replaced).
@@ -42,8 +44,10 @@ class DumpWriter {
 };
 
 /// Reads every depth frame of a dump (other entries are skipped). Throws std::runtime_error naming the
-/// file and what is wrong (missing INDEX.txt, bad name, bad header, short data).
+/// file and what is wrong (missing INDEX.txt, bad name, a listed file missing, bad header, a size above
+/// kMaxDumpSide, short data).
 std::vector<DumpFrame> read_fakenect_dump(const std::string& dir);
+inline constexpr int kMaxDumpSide = 4096;   ///< largest width / height a dump header may give (bounds the allocation)
 
 /// The depth file name for (walltime, timestamp): "d-%.6f-%u.pgm".
 std::string depth_file_name(double walltime, std::uint32_t timestamp);
