@@ -20,7 +20,8 @@ endif()
 
 # The components over DDS and `pbd scene` (issue 10 items 1-4, 6): kinect_camera replaying a pbd::scene dump through libfreenect's
 # fakenect (domain 26; skipped with the reason without libfreenect), and the closed loop in lockstep with the
-# simulated UR10: scene_camera + safety_monitor (own processes) + executor (domain 25, ursim port_base 1700). They
+# simulated UR10: scene_camera + safety_monitor (own processes) + executor (domain 25, ursim port_base 1700; the occluded
+# person: 32, 1750); the background dump: domain 31. They
 # hold the CTest lock sim_lab (one lockstep lab at a time).
 if(PBD_WITH_FRAMEWORK)
   pbd_add_gtest(safety_lab_tests test_safety_lab.cpp test_kinect_camera.cpp test_scene_cli.cpp test_monitor_dump.cpp

@@ -13,7 +13,7 @@
 //   - the camera paused: Stop with sensor_ok false within three frame periods (+ one status tick) of the last frame,
 //     the executor latched; frames again do not clear it; SAFETY_RESTART + EXECUTOR_START do; then the camera process
 //     ends: Stop within three periods again.
-// DDS domain 25, ursim port_base 1700; holds the CTest lock sim_lab.
+// DDS domain 25, ursim port_base 1700 (the occluded person below: 32, 1750); holds the CTest lock sim_lab.
 #include "../common/host_test_util.hpp"
 #include "../common/linear_ds_model.hpp"
 
@@ -211,122 +211,143 @@ double true_distance(const pbd::scene::Scene& s, double t, const pbd::ur::Vec6& 
   return d;
 }
 
-}  // namespace
-
-TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchUntilRestart) {
-  const fs::path dir = fs::temp_directory_path() / ("pbd_safety_lab_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  std::ofstream(dir / "walk.yaml") << kScene;
-    const pbd::scene::SceneFile scene = pbd::scene::load_scene_file((dir / "walk.yaml").string());
-  const pbd::ur::Vec6 cam = pbd::scene::camera_pose(scene.scene);
-
-  using pbd::test::component;
-  pbd::Composition c = pbd::test::local_composition("safety_lab", 25);
-  pbd::test::add_process(c, "controller", {component("ursim", "ursim",
-      {{"robot_id", std::string("ur10")}, {"address", std::string("127.0.0.1")}, {"port_base", int64_t{1700}},
-       {"speed", 4.0}, {"wait_for_commands", true}, {"command_timeout_s", 0.2}, {"clock", std::string("lockstep")},
-       {"clock_timeout_s", 2.0}})});
-  auto topic_clock = [](pbd::ProcessSpec& p) { p.clock.kind = pbd::ClockKind::Topic; };
-  topic_clock(pbd::test::add_process(c, "control", {
-      component("ur10_bridge", "bridge", {{"robot_id", std::string("ur10")}, {"host", std::string("127.0.0.1")},
-                                          {"port_base", int64_t{1700}}, {"frequency", int64_t{125}},
-                                          {"connect_timeout_s", 10.0}, {"max_linear_speed", 0.3},
-                                          {"linear_acceleration", 1.0}}),
-      component("ds_policy_executor", "executor", {{"robot_id", std::string("ur10")}, {"max_linear_speed", 0.25},
-                                                   {"max_linear_acceleration", 0.5}, {"converged_tolerance", 0.002},
-                                                   {"max_state_age_s", 0.1}, {"horizon_s", 0.1},
-                                                   {"safety_required", true}, {"max_safety_age_s", 0.2}})}));
-  topic_clock(pbd::test::add_process(c, "safety", {component("safety_monitor", "monitor",
-      {{"robot_id", std::string("ur10")}, {"camera_pose", std::vector<double>(cam.begin(), cam.end())},
-       {"calibration_residual", kResidual}, {"max_range", 8.0}, {"robot_max_speed", 0.25}, {"deceleration", 0.5},
-       {"background_frames", int64_t{180}}, {"processing_deadline_s", 2.0}, {"intrusion_distance", kC},
-       {"robot_uncertainty", kZr}, {"robot_state_max_age_s", 0.2}})}));
-  topic_clock(pbd::test::add_process(c, "camera", {component("scene_camera", "camera",
-      {{"scene", (dir / "walk.yaml").string()}, {"robot_id", std::string("ur10")}, {"pause_at_s", kPauseAt},
-       {"pause_s", kPause}})}));
-  topic_clock(pbd::test::add_process(c, "driver", {component("test_safety_driver", "driver")}));
-
+/// The closed-loop lab of these tests: ursim (the clock, lockstep) → bridge + executor (safety_required) → the scene
+/// camera → the monitor → the driver, each its own ProcessHost, on `domain` with ursim at `port_base`.
+struct SafetyLabRig {
+  pbd::scene::SceneFile scene;
   std::vector<std::unique_ptr<pbd::ProcessHost>> hosts;
-  for (const auto& p : c.processes) {
-    hosts.push_back(std::make_unique<pbd::ProcessHost>(c, p.name, host_options()));
-    const pbd::StartReport r = hosts.back()->start();
-    ASSERT_TRUE(r.ok) << p.name << ": " << r.str();
+  SafetyDriver* drv = nullptr;
+  double t_start = 0;   // executor started (process clock) [s]
+  double t0 = NAN;      // scene time 0 on the process clock [s]
+  std::chrono::steady_clock::time_point wall_start;
+
+  ~SafetyLabRig() {
+    for (auto it = hosts.rbegin(); it != hosts.rend(); ++it)
+      if (*it) (*it)->shutdown();
   }
-  struct Stop {
-    std::vector<std::unique_ptr<pbd::ProcessHost>>& h;
-    ~Stop() {
-      for (auto it = h.rbegin(); it != h.rend(); ++it)
-        if (*it) (*it)->shutdown();
-    }
-  } stop{hosts};
-  auto* drv = dynamic_cast<SafetyDriver*>(hosts.back()->component("driver"));
-  ASSERT_NE(drv, nullptr);
-  auto locked = [&](auto fn) {
+  template <class F>
+  auto locked(F fn) {
     std::lock_guard<std::mutex> l(drv->mu);
     return fn();
-  };
-  auto last_status = [&]() -> StatusRec { return drv->statuses.empty() ? StatusRec{} : drv->statuses.back(); };
-
-  // the model toward A = the first TCP; B beside it; the arm flips between them at every convergence
-  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return !drv->states.empty(); }); }, 60s)) << "no robot/state";
-  locked([&] {
-    drv->a = {drv->tcp[0] + 0.25, drv->tcp[1] - 0.25, drv->tcp[2] - 0.1};
-    drv->b = drv->tcp;
-    drv->at_a = true;
-    return 0;
-  });
-  drv->start_robot();
-  // the background is learned while the arm sweeps through a few poses (movej through the bridge, not the executor),
-  // so that every pixel is seen past the moving links (the monitor's learning procedure, components/safety/README.md)
-  const pbd::ur::Vec6 q0 = locked([&] { return drv->states.back().q; });
-  for (const pbd::ur::Vec6& dq : {pbd::ur::Vec6{0.6, 0.3, -0.3, 0, 0, 0}, pbd::ur::Vec6{-0.6, -0.2, 0.3, 0, 0, 0},
-                                  pbd::ur::Vec6{0, 0, 0, 0, 0, 0}}) {
-    pbd::ur::Vec6 q = q0;
-    for (int i = 0; i < 6; ++i) q[i] += dq[i];
-    drv->move_joints(q);
-    ASSERT_TRUE(pbd::test::eventually([&] {
-      return locked([&] {
-        double e = 0;
-        for (int i = 0; i < 6; ++i) e = std::max(e, std::abs(drv->states.back().q[i] - q[i]));
-        return e < 0.005 && drv->states.back().speed < 0.001;
-      });
-    }, 60s)) << "movej of the background sweep did not arrive";
   }
-  drv->publish_model(drv->a);
-  drv->flip = true;
-  // background learned (180 frames = 6 s, over the sweep), then Clear after the dwell: start
-  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().zone == 0 && last_status().sensor_ok; }); }, 90s))
-      << "monitor never clear: " << locked([&] { return last_status().reason; });
-  const double t_start = drv->now_s();
-  const auto wall_start = std::chrono::steady_clock::now();
-  drv->start_executor();
-  const double t0 = locked([&] { return drv->scene_t0; });
-  ASSERT_TRUE(std::isfinite(t0));
-  const double person_in = scene.scene.people[0].start_time + 1.0 / 1.2;   // through the wall at x = 3 (1 m at 1.2 m/s)
-  ASSERT_LT(t_start - t0, scene.scene.people[0].start_time - 1.0) << "the monitor took too long to clear";
-  double path_len = 0;
-  const auto& path = scene.scene.people[0].path;
-  for (size_t i = 1; i < path.size(); ++i)
-    path_len += std::hypot(path[i][0] - path[i - 1][0], path[i][1] - path[i - 1][1]);
-  const double person_out = scene.scene.people[0].start_time + path_len / 1.2;
-  // wait until the person has left and the arm has resumed (or give up: a hang guard only)
-  ASSERT_TRUE(pbd::test::eventually([&] { return drv->now_s() - t0 > person_out + 4.0; }, 150s)) << "simulated time stalled";
+  StatusRec last_status() { return drv->statuses.empty() ? StatusRec{} : drv->statuses.back(); }
 
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  std::printf("%.2f s of simulated time in %.2f s of wall time (%.2fx real time)\n", drv->now_s() - t_start, wall,
-              (drv->now_s() - t_start) / wall);
-  // ---- analysis on the simulated clock ----
+  /// Starts the processes (camera: `pause_s` > 0 pauses it at `pause_at_s` of scene time).
+  void start(const std::string& scene_file, int domain, int port_base, double pause_at_s = 0, double pause_s = 0) {
+    scene = pbd::scene::load_scene_file(scene_file);
+    const pbd::ur::Vec6 cam = pbd::scene::camera_pose(scene.scene);
+    using pbd::test::component;
+    pbd::Composition c = pbd::test::local_composition("safety_lab", domain);
+    pbd::test::add_process(c, "controller", {component("ursim", "ursim",
+        {{"robot_id", std::string("ur10")}, {"address", std::string("127.0.0.1")}, {"port_base", int64_t{port_base}},
+         {"speed", 4.0}, {"wait_for_commands", true}, {"command_timeout_s", 0.2}, {"clock", std::string("lockstep")},
+         {"clock_timeout_s", 2.0}})});
+    auto topic_clock = [](pbd::ProcessSpec& p) { p.clock.kind = pbd::ClockKind::Topic; };
+    topic_clock(pbd::test::add_process(c, "control", {
+        component("ur10_bridge", "bridge", {{"robot_id", std::string("ur10")}, {"host", std::string("127.0.0.1")},
+                                            {"port_base", int64_t{port_base}}, {"frequency", int64_t{125}},
+                                            {"connect_timeout_s", 10.0}, {"max_linear_speed", 0.3},
+                                            {"linear_acceleration", 1.0}}),
+        component("ds_policy_executor", "executor", {{"robot_id", std::string("ur10")}, {"max_linear_speed", 0.25},
+                                                     {"max_linear_acceleration", 0.5}, {"converged_tolerance", 0.002},
+                                                     {"max_state_age_s", 0.1}, {"horizon_s", 0.1},
+                                                     {"safety_required", true}, {"max_safety_age_s", 0.2}})}));
+    topic_clock(pbd::test::add_process(c, "safety", {component("safety_monitor", "monitor",
+        {{"robot_id", std::string("ur10")}, {"camera_pose", std::vector<double>(cam.begin(), cam.end())},
+         {"calibration_residual", kResidual}, {"max_range", 8.0}, {"robot_max_speed", 0.25}, {"deceleration", 0.5},
+         {"background_frames", int64_t{180}}, {"processing_deadline_s", 2.0}, {"intrusion_distance", kC},
+         {"robot_uncertainty", kZr}, {"robot_state_max_age_s", 0.2}})}));
+    std::map<std::string, pbd::ParamValue> camera{{"scene", scene_file}, {"robot_id", std::string("ur10")}};
+    if (pause_s > 0) {
+      camera["pause_at_s"] = pause_at_s;
+      camera["pause_s"] = pause_s;
+    }
+    topic_clock(pbd::test::add_process(c, "camera", {component("scene_camera", "camera", camera)}));
+    topic_clock(pbd::test::add_process(c, "driver", {component("test_safety_driver", "driver")}));
+    for (const auto& p : c.processes) {
+      hosts.push_back(std::make_unique<pbd::ProcessHost>(c, p.name, host_options()));
+      const pbd::StartReport r = hosts.back()->start();
+      ASSERT_TRUE(r.ok) << p.name << ": " << r.str();
+    }
+    drv = dynamic_cast<SafetyDriver*>(hosts.back()->component("driver"));
+    ASSERT_NE(drv, nullptr);
+  }
+
+  /// The model toward A = the first TCP + (0.25, −0.25, −0.1); B = the first TCP; the arm flips between them at every
+  /// convergence. The background is learned while the arm sweeps through a few poses (movej through the bridge, not
+  /// the executor), so that every pixel is seen past the moving links (the monitor's learning procedure,
+  /// components/safety/README.md); once the monitor is Clear the executor is started.
+  void learn_and_start() {
+    ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return !drv->states.empty(); }); }, 60s)) << "no robot/state";
+    locked([&] {
+      drv->a = {drv->tcp[0] + 0.25, drv->tcp[1] - 0.25, drv->tcp[2] - 0.1};
+      drv->b = drv->tcp;
+      drv->at_a = true;
+      return 0;
+    });
+    drv->start_robot();
+    const pbd::ur::Vec6 q0 = locked([&] { return drv->states.back().q; });
+    for (const pbd::ur::Vec6& dq : {pbd::ur::Vec6{0.6, 0.3, -0.3, 0, 0, 0}, pbd::ur::Vec6{-0.6, -0.2, 0.3, 0, 0, 0},
+                                    pbd::ur::Vec6{0, 0, 0, 0, 0, 0}}) {
+      pbd::ur::Vec6 q = q0;
+      for (int i = 0; i < 6; ++i) q[i] += dq[i];
+      drv->move_joints(q);
+      ASSERT_TRUE(pbd::test::eventually([&] {
+        return locked([&] {
+          double e = 0;
+          for (int i = 0; i < 6; ++i) e = std::max(e, std::abs(drv->states.back().q[i] - q[i]));
+          return e < 0.005 && drv->states.back().speed < 0.001;
+        });
+      }, 60s)) << "movej of the background sweep did not arrive";
+    }
+    drv->publish_model(drv->a);
+    drv->flip = true;
+    // background learned (180 frames = 6 s, over the sweep), then Clear after the dwell: start
+    ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().zone == 0 && last_status().sensor_ok; }); }, 90s))
+        << "monitor never clear: " << locked([&] { return last_status().reason; });
+    t_start = drv->now_s();
+    wall_start = std::chrono::steady_clock::now();
+    drv->start_executor();
+    t0 = locked([&] { return drv->scene_t0; });
+    ASSERT_TRUE(std::isfinite(t0));
+    ASSERT_LT(t_start - t0, scene.scene.people[0].start_time - 1.0) << "the monitor took too long to clear";
+  }
+
+  /// Scene time when people[0] has walked `distance` along its path.
+  double walked(double distance) const {
+    const auto& p = scene.scene.people[0];
+    return p.start_time + distance / p.speed;
+  }
+  double path_length() const {
+    double len = 0;
+    const auto& path = scene.scene.people[0].path;
+    for (size_t i = 1; i < path.size(); ++i) len += std::hypot(path[i][0] - path[i - 1][0], path[i][1] - path[i - 1][1]);
+    return len;
+  }
+};
+
+/// What a walk-in did to the arm (from the records, on the simulated clock).
+struct WalkResult {
+  double first_slow = NAN, first_stop = NAN;   // process clock [s]
+  double min_all = INFINITY, t_closest = 0, speed_closest = 0, min_moving = INFINITY, max_speed_near = 0;
+  pbd::ur::Vec6 q_closest{};
+  double resumed = NAN, moving_after = 0;      // scene time [s], m/s
+  int hidden_stops = 0;
+};
+
+/// The walk-in criteria shared by the tests: the arm alone (before `person_in`) never Stop and at scale 1 after the
+/// ramp; Slow before Stop, the first Stop a person's; never faster than 1 cm/s while the true separation is below
+/// C + Z_r + the residual, at rest when the person is closest; Clear at scale 1 and moving again after `person_out`.
+WalkResult check_walk(SafetyLabRig& lab, double person_in, double person_out) {
+  WalkResult w;
   std::vector<StateRec> states;
   std::vector<StatusRec> statuses;
-  std::vector<double> held;
-  locked([&] {
-    states = drv->states;
-    statuses = drv->statuses;
-    held = drv->held_seen_at;
+  lab.locked([&] {
+    states = lab.drv->states;
+    statuses = lab.drv->statuses;
     return 0;
   });
-  // the arm alone: from the start to the person's entry, never Stop, the scale at 1 once ramped up
+  const double t0 = lab.t0, t_start = lab.t_start;
   int alone = 0;
   for (const auto& s : statuses) {
     if (s.t < t_start || s.t - t0 > person_in) continue;
@@ -341,55 +362,74 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   for (const auto& r : states)
     if (r.t > t_start && r.t - t0 < person_in) moving_before = std::max(moving_before, r.speed);
   EXPECT_GT(moving_before, 0.1) << "the arm did not move before the person came";
-  // Slow before Stop; the first Stop is a person, not a fault
-  double first_slow = NAN, first_stop = NAN;
   for (const auto& s : statuses) {
     if (s.t < t_start + 0.2) continue;
-    if (s.zone == 1 && std::isnan(first_slow)) first_slow = s.t;
-    if (s.zone == 2 && std::isnan(first_stop)) {
-      first_stop = s.t;
+    if (s.zone == 1 && std::isnan(w.first_slow)) w.first_slow = s.t;
+    if (s.zone == 2 && std::isnan(w.first_stop)) {
+      w.first_stop = s.t;
       EXPECT_TRUE(s.sensor_ok) << s.reason;
     }
+    if (s.zone == 2 && s.sensor_ok && s.reason.find("hidden space") != std::string::npos) ++w.hidden_stops;
   }
-  int hidden_stops = 0;   // Stop decided by the space hidden behind the person (occlusion counts as occupied)
-  for (const auto& s : statuses)
-    if (s.zone == 2 && s.sensor_ok && s.reason.find("hidden space") != std::string::npos) ++hidden_stops;
-  std::printf("Stop statuses decided by hidden space behind the person: %d\n", hidden_stops);
-  ASSERT_FALSE(std::isnan(first_slow)) << "never slowed";
-  ASSERT_FALSE(std::isnan(first_stop)) << "never stopped";
-  EXPECT_LT(first_slow, first_stop);
-  // ground truth: the true separation whenever the arm moves; at rest when the person is closest
-  double min_moving = INFINITY, min_all = INFINITY, t_closest = 0, speed_closest = 0, max_speed_near = 0;
+  EXPECT_FALSE(std::isnan(w.first_slow)) << "never slowed";
+  EXPECT_FALSE(std::isnan(w.first_stop)) << "never stopped";
+  EXPECT_LT(w.first_slow, w.first_stop);
   const double guard = kC + kZr + kResidual;
   for (const auto& r : states) {
     if (r.t < t_start) continue;
-    const double d = true_distance(scene.scene, r.t - t0, r.q);
-    if (r.speed > 0.01) min_moving = std::min(min_moving, d);
-    if (d < min_all) {
-      min_all = d;
-      t_closest = r.t - t0;
-      speed_closest = r.speed;
+    const double d = true_distance(lab.scene.scene, r.t - t0, r.q);
+    if (r.speed > 0.01) w.min_moving = std::min(w.min_moving, d);
+    if (d < w.min_all) {
+      w.min_all = d;
+      w.t_closest = r.t - t0;
+      w.speed_closest = r.speed;
+      w.q_closest = r.q;
     }
-    if (d < 0.6) max_speed_near = std::max(max_speed_near, r.speed);
+    if (d < 0.6) w.max_speed_near = std::max(w.max_speed_near, r.speed);
   }
   std::printf("closed loop: first Slow at %.3f s, first Stop at %.3f s (scene time); true separation: min %.3f m at %.3f s "
               "(arm speed there %.4f m/s), min while moving > 1 cm/s %.3f m (guard C + Z_r + residual = %.3f m), "
-              "largest speed within 0.6 m %.3f m/s\n",
-              first_slow - t0, first_stop - t0, min_all, t_closest, speed_closest, min_moving, guard, max_speed_near);
-  EXPECT_LT(min_all, 0.6) << "the person never came close: the scene does not test anything";
-  EXPECT_GE(min_moving, guard);
-  EXPECT_LT(speed_closest, 0.01);
-  // resumed by itself after the person left: Clear, scale 1, moving again
-  double resumed = NAN;
+              "largest speed within 0.6 m %.3f m/s; Stop statuses decided by hidden space behind the person: %d\n",
+              w.first_slow - t0, w.first_stop - t0, w.min_all, w.t_closest, w.speed_closest, w.min_moving, guard,
+              w.max_speed_near, w.hidden_stops);
+  EXPECT_LT(w.min_all, 0.6) << "the person never came close: the scene does not test anything";
+  EXPECT_GE(w.min_moving, guard);
+  EXPECT_LT(w.speed_closest, 0.01);
   for (const auto& s : statuses)
-    if (s.t - t0 > person_out && s.zone == 0 && s.scale == 1.0 && std::isnan(resumed)) resumed = s.t - t0;
-  ASSERT_FALSE(std::isnan(resumed)) << "never cleared after the person left";
-  double moving_after = 0;
+    if (s.t - t0 > person_out && s.zone == 0 && s.scale == 1.0 && std::isnan(w.resumed)) w.resumed = s.t - t0;
+  EXPECT_FALSE(std::isnan(w.resumed)) << "never cleared after the person left";
   for (const auto& r : states)
-    if (r.t - t0 > resumed) moving_after = std::max(moving_after, r.speed);
-  EXPECT_GT(moving_after, 0.1) << "the arm did not resume by itself; executor " << locked([&] {
-    return std::to_string(drv->exec_state) + " " + drv->exec_reason; });
-  std::printf("clear again at %.3f s (person out at %.3f s), moving again at up to %.3f m/s\n", resumed, person_out, moving_after);
+    if (!std::isnan(w.resumed) && r.t - t0 > w.resumed) w.moving_after = std::max(w.moving_after, r.speed);
+  EXPECT_GT(w.moving_after, 0.1) << "the arm did not resume by itself; executor " << lab.locked([&] {
+    return std::to_string(lab.drv->exec_state) + " " + lab.drv->exec_reason; });
+  std::printf("clear again at %.3f s (person out at %.3f s), moving again at up to %.3f m/s\n", w.resumed, person_out,
+              w.moving_after);
+  return w;
+}
+
+}  // namespace
+
+TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchUntilRestart) {
+  const fs::path dir = fs::temp_directory_path() / ("pbd_safety_lab_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "walk.yaml") << kScene;
+  SafetyLabRig lab;
+  lab.start((dir / "walk.yaml").string(), 25, 1700, kPauseAt, kPause);
+  if (HasFatalFailure()) return;
+  lab.learn_and_start();
+  if (HasFatalFailure()) return;
+  SafetyDriver* drv = lab.drv;
+  const double t0 = lab.t0;
+  auto last_status = [&] { return lab.last_status(); };
+  const double person_in = lab.walked(1.0);   // through the wall at x = 3 (1 m)
+  const double person_out = lab.walked(lab.path_length());
+  // wait until the person has left and the arm has resumed (or give up: a hang guard only)
+  ASSERT_TRUE(pbd::test::eventually([&] { return drv->now_s() - t0 > person_out + 4.0; }, 150s)) << "simulated time stalled";
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - lab.wall_start).count();
+  std::printf("%.2f s of simulated time in %.2f s of wall time (%.2fx real time)\n", drv->now_s() - lab.t_start, wall,
+              (drv->now_s() - lab.t_start) / wall);
+  check_walk(lab, person_in, person_out);
 
   // ---- stale frames: the camera pauses (kPauseAt .. kPauseAt + kPause of scene time) ----
   ASSERT_TRUE(pbd::test::eventually([&] { return drv->now_s() - t0 > kPauseAt + kPause + 1.0; }, 120s)) << "simulated time stalled";
@@ -407,7 +447,7 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   };
   double last_frame = 0, stop_at = NAN;
   std::string why;
-  locked([&] {
+  lab.locked([&] {
     stale_after(t0 + kPauseAt - 1.0, last_frame, stop_at, why);
     return 0;
   });
@@ -418,7 +458,7 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   EXPECT_LE(detect, 3.0 / 30.0 + 0.02);   // 3 periods after the last frame's arrival, + one 10 ms status tick
   EXPECT_GT(detect, 2.0 / 30.0);
   // frames again since kPauseAt + kPause, but the fault stays latched and the arm at rest until an explicit restart
-  locked([&] {
+  lab.locked([&] {
     EXPECT_FALSE(last_status().sensor_ok) << last_status().reason;
     EXPECT_EQ(drv->exec_state, pbd::msg::EXECUTOR_LATCHED) << drv->exec_reason;
     for (const auto& r : drv->states)
@@ -430,9 +470,9 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   // the explicit restart: the monitor, then the executor
   drv->flip = false;
   drv->restart_monitor();
-  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().sensor_ok && last_status().zone == 0; }); }, 60s))
-      << locked([&] { return last_status().reason; });
-  locked([&] {
+  ASSERT_TRUE(pbd::test::eventually([&] { return lab.locked([&] { return last_status().sensor_ok && last_status().zone == 0; }); }, 60s))
+      << lab.locked([&] { return last_status().reason; });
+  lab.locked([&] {
     drv->at_a = !drv->at_a;
     drv->move_target_locked(drv->at_a ? drv->a : drv->b);
     return 0;
@@ -441,13 +481,13 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   drv->start_executor();
   const double t_restart = drv->now_s();
   ASSERT_TRUE(pbd::test::eventually([&] {
-    return locked([&] { return !drv->states.empty() && drv->states.back().t > t_restart && drv->states.back().speed > 0.05; });
+    return lab.locked([&] { return !drv->states.empty() && drv->states.back().t > t_restart && drv->states.back().speed > 0.05; });
   }, 60s)) << "the arm did not move after the restart";
   // ---- the camera process ends ----
-  hosts[3]->shutdown();
+  lab.hosts[3]->shutdown();
   const double t_kill = drv->now_s();
-  ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return drv->exec_state == pbd::msg::EXECUTOR_LATCHED; }); }, 30s));
-  locked([&] {
+  ASSERT_TRUE(pbd::test::eventually([&] { return lab.locked([&] { return drv->exec_state == pbd::msg::EXECUTOR_LATCHED; }); }, 30s));
+  lab.locked([&] {
     stale_after(t_kill - 0.5, last_frame, stop_at, why);
     return 0;
   });
@@ -455,4 +495,64 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   std::printf("camera process ended: Stop (%s) %.1f ms after the last frame\n", why.c_str(), detect * 1e3);
   EXPECT_LE(detect, 3.0 / 30.0 + 0.02);
   fs::remove_all(dir);
+}
+
+namespace {
+/// Pixels of the scene's people in view at scene time t with the arm at q: nearer than the same frame without people
+/// (noise-free renders). With `furniture` false the boxes are taken out: what the person would cover unoccluded.
+int person_pixels(pbd::scene::Scene s, double t, const pbd::ur::Vec6& q, bool furniture) {
+  s.robot.q = q;
+  s.sensor.noise_coefficient = 0;
+  s.sensor.dropout = 0;
+  if (!furniture) s.boxes.clear();
+  pbd::scene::Renderer r(s.sensor);
+  const auto with = r.render(s, t, 1, 1);
+  s.people.clear();
+  const auto without = r.render(s, t, 1, 1);
+  int n = 0;
+  for (size_t i = 0; i < with.size(); ++i)
+    if (with[i] < without[i]) ++n;
+  return n;
+}
+}  // namespace
+
+// An occluded person still counts, in the closed loop (issue 10): config/scenes/occluded_walk_in.yaml, a person walking
+// along the arm behind a 1.2 m cabinet (furniture: part of the learned background) that hides their legs and hips
+// from the Kinect while they are closest. The arm still slows (Slow before Stop) and stops before the true separation
+// (scene ground truth, the whole body) falls below C + Z_r + the residual, is at rest when the person is closest, and
+// resumes by itself after they leave. The renderer measures how much of the person the cabinet hid at the first Stop
+// and when they were closest (asserted: more than a fifth, less than all). DDS domain 32, ursim port_base 1750.
+TEST(SafetyLab, APersonPartlyHiddenBehindACabinetStillSlowsAndStopsTheArmAndItResumesAfterTheyLeave) {
+  SafetyLabRig lab;
+  lab.start(std::string(PBD_SOURCE_DIR) + "/config/scenes/occluded_walk_in.yaml", 32, 1750);
+  if (HasFatalFailure()) return;
+  ASSERT_FALSE(lab.scene.scene.boxes.empty()) << "the scene has no obstacle";
+  lab.learn_and_start();
+  if (HasFatalFailure()) return;
+  const double person_in = lab.walked(1.0);   // through the wall at x = 3 and 0.6 m in
+  const double person_out = lab.walked(lab.path_length());
+  ASSERT_TRUE(pbd::test::eventually([&] { return lab.drv->now_s() - lab.t0 > person_out + 4.0; }, 150s)) << "simulated time stalled";
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - lab.wall_start).count();
+  std::printf("%.2f s of simulated time in %.2f s of wall time\n", lab.drv->now_s() - lab.t_start, wall);
+  const WalkResult w = check_walk(lab, person_in, person_out);
+  if (std::isnan(w.first_stop)) return;
+  // how much of the person the cabinet hid: at the first Stop (the arm's joints then) and when they were closest
+  pbd::ur::Vec6 q_stop{};
+  lab.locked([&] {
+    for (const auto& r : lab.drv->states)
+      if (r.t <= w.first_stop) q_stop = r.q;
+    return 0;
+  });
+  const double t_stop = w.first_stop - lab.t0;
+  const int seen_stop = person_pixels(lab.scene.scene, t_stop, q_stop, true);
+  const int all_stop = person_pixels(lab.scene.scene, t_stop, q_stop, false);
+  const int seen_close = person_pixels(lab.scene.scene, w.t_closest, w.q_closest, true);
+  const int all_close = person_pixels(lab.scene.scene, w.t_closest, w.q_closest, false);
+  std::printf("the cabinet hid %.0f %% of the person at the first Stop (%d of %d pixels seen) and %.0f %% when they were "
+              "closest (%d of %d seen, true separation %.3f m)\n", 100.0 * (all_stop - seen_stop) / std::max(1, all_stop),
+              seen_stop, all_stop, 100.0 * (all_close - seen_close) / std::max(1, all_close), seen_close, all_close, w.min_all);
+  ASSERT_GT(all_close, 1000);
+  EXPECT_LT(seen_close, 0.8 * all_close) << "the cabinet did not hide the person when closest: nothing occluded";
+  EXPECT_GT(seen_close, 0) << "wholly hidden";
+  EXPECT_LT(seen_stop, 0.8 * all_stop) << "the person was not partly hidden when the arm stopped";
 }
