@@ -82,6 +82,12 @@ TEST(BackgroundDump, TheEmptyWorkcellGivesABackgroundTheArmNeverTriggersAndAPers
   EXPECT_GT(rep.coverage, 0.95);
   EXPECT_LE(rep.max_base_points, 5) << "the floor under the base counted as the base";
   EXPECT_EQ(m.background_arm_fraction(), 0.0);
+  {   // a longer dump is read up to max_frames only (bounded memory)
+    SafetyMonitor m4(cfg);
+    scene::BackgroundDumpOptions o;
+    o.max_frames = 4;
+    EXPECT_EQ(scene::learn_background_from_dump(m4, d.str("empty"), o).frames, 4);
+  }
 
   // the arm alone, at random poses and moving: never a person
   std::mt19937_64 rng(17);

@@ -14,12 +14,11 @@ BackgroundDumpReport learn_background_from_dump(safety::SafetyMonitor& monitor, 
   monitor.reset_background();
   std::vector<DumpFrame> frames;
   try {
-    frames = read_fakenect_dump(dir);
+    frames = read_fakenect_dump(dir, static_cast<std::size_t>(std::max(1, options.max_frames)));   // bounds the memory
   } catch (const std::exception& e) {
     throw std::invalid_argument(what + ": " + e.what());
   }
   if (frames.empty()) throw std::invalid_argument(what + ": " + dir + "/INDEX.txt lists no depth frame (d-*.pgm)");
-  if (static_cast<int>(frames.size()) > options.max_frames) frames.resize(static_cast<size_t>(options.max_frames));
   const safety::MonitorConfig& c = monitor.config();
   if (c.unit != safety::DepthUnit::RawDisparity)
     throw std::invalid_argument(what + ": a fakenect dump holds raw 11-bit disparity, the monitor is configured for millimetres");

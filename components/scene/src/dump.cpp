@@ -59,13 +59,13 @@ void DumpWriter::finish() {
   }
 }
 
-std::vector<DumpFrame> read_fakenect_dump(const std::string& dir) {
+std::vector<DumpFrame> read_fakenect_dump(const std::string& dir, std::size_t max_frames) {
   std::ifstream index(dir + "/INDEX.txt", std::ios::binary);
   if (!index) throw std::runtime_error("fakenect dump: cannot open " + dir + "/INDEX.txt");
   std::vector<DumpFrame> out;
   std::string line;
   int line_no = 0;
-  while (std::getline(index, line)) {
+  while ((max_frames == 0 || out.size() < max_frames) && std::getline(index, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] != 'd') continue;

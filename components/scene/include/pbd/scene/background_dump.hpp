@@ -17,7 +17,7 @@ namespace pbd::scene {
 struct BackgroundDumpOptions {
   int max_base_points = 40;      ///< a frame with more readings on the robot's base shows the arm: refused
   double min_coverage = 0.2;     ///< fewest pixels with a reading over all frames [0, 1] (a blank / covered sensor)
-  int max_frames = 300;          ///< frames read at most (10 s at 30 Hz); the rest of a longer dump is not used
+  int max_frames = 300;          ///< frames read at most (10 s at 30 Hz, 184 MB); the rest of a longer dump is not read
 };
 
 struct BackgroundDumpReport {

@@ -7,6 +7,7 @@
 // PGM). fakenect skips the first line and copies the 614400 bytes that follow. Only depth is written.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <fstream>
 #include <string>
@@ -46,7 +47,8 @@ class DumpWriter {
 /// Reads every depth frame of a dump (other entries are skipped). Throws std::runtime_error naming the
 /// file and what is wrong (missing INDEX.txt, bad name, a listed file missing, bad header, a size above
 /// kMaxDumpSide, short data).
-std::vector<DumpFrame> read_fakenect_dump(const std::string& dir);
+/// At most `max_frames` depth frames are read (the first ones; 0: all).
+std::vector<DumpFrame> read_fakenect_dump(const std::string& dir, std::size_t max_frames = 0);
 inline constexpr int kMaxDumpSide = 4096;   ///< largest width / height a dump header may give (bounds the allocation)
 
 /// The depth file name for (walltime, timestamp): "d-%.6f-%u.pgm".
