@@ -124,7 +124,7 @@ TEST(SafetyMonitorComponent, LearnsItsBackgroundFromAnEmptyRoomDumpAndRefusesOne
     return pbd::test::component("safety_monitor", "monitor",
         {{"camera_pose", std::vector<double>(cam.begin(), cam.end())}, {"calibration_residual", 0.01}, {"max_range", 8.0},
          {"background_dump", dump}, {"background_frames", int64_t{9000}}, {"dwell_s", 0.2}, {"processing_deadline_s", 2.0},
-         {"robot_state_max_age_s", 1.0}});
+         {"robot_state_max_age_s", 1.0}, {"frame_period_s", 1.0 / 15}, {"max_missed_periods", 30.0}});   // 2 s: not a staleness test (wall clock, loaded machine)
   };
   {   // the arm in the dump: configuration fails naming the first frame
     pbd::Composition c = pbd::test::local_composition("monitor_dump_bad", 31);
@@ -140,7 +140,7 @@ TEST(SafetyMonitorComponent, LearnsItsBackgroundFromAnEmptyRoomDumpAndRefusesOne
   pbd::Composition c = pbd::test::local_composition("monitor_dump", 31);
   pbd::test::add_process(c, "cell", {
       pbd::test::component("test_arm_at_rest", "arm", {{"q", q}}),
-      pbd::test::component("scene_camera", "camera", {{"scene", scene}, {"joints", std::string("scene")}}),
+      pbd::test::component("scene_camera", "camera", {{"scene", scene}, {"joints", std::string("scene")}, {"rate_hz", 15.0}}),
       monitor((dir / "empty").string())});
   pbd::ProcessHost host(c, "cell", pbd::test::quiet_host_options());
   const pbd::StartReport r = host.start();
