@@ -5,8 +5,9 @@
 // Background: learned from the first `background_frames` frames after configure/activation (the workcell must be
 // empty of people then; the arm may move — each frame is taken with the robot state of its moment); until then the
 // status is Stop ("learning the background"). With `background_dump` (a fakenect dump folder of the empty workcell
-// without the arm) it is learned from that folder at configure instead, and the frames after activation are not. Calibration: `camera_pose` (camera-to-base, [x, y, z, rx, ry, rz])
-// and `calibration_residual` (> 0, required: the sensor uncertainty Z_d is never silently 0).
+// without the arm) it is learned from that folder at configure instead, and the frames after activation are not.
+// Calibration: `camera_pose` (camera-to-base, [x, y, z, rx, ry, rz]) and `calibration_residual` (> 0, required: the
+// sensor uncertainty Z_d is never silently 0).
 // Faults latch (zone Stop, scale 0, sensor_ok false) until an explicit SAFETY_RESTART on safety/control or the
 // lifecycle (deactivate + activate); the executor, which latches on sensor_ok false, is then started again with
 // EXECUTOR_START on executor/control.
