@@ -110,6 +110,13 @@ TEST(SafetyMonitorComponent, LearnsItsBackgroundFromAnEmptyRoomDumpAndRefusesOne
   const fs::path dir = fs::temp_directory_path() / ("pbd_monitor_dump_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+    }
+  } cleanup{dir};   // in every case, a failed assertion too
   const std::string scene = (dir / "cell.yaml").string();
   std::ofstream(scene) << kScene;
   std::string out;
@@ -180,5 +187,4 @@ TEST(SafetyMonitorComponent, LearnsItsBackgroundFromAnEmptyRoomDumpAndRefusesOne
               first_clear - statuses().front().t, stop - first_clear, stop_distance);
   EXPECT_EQ(learning, 0) << "the dump did not win over background_frames";
   EXPECT_LT(stop_distance, 1.6);
-  fs::remove_all(dir);
 }
