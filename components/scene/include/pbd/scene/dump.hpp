@@ -7,6 +7,7 @@
 // PGM). fakenect skips the first line and copies the 614400 bytes that follow. Only depth is written.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <fstream>
 #include <string>
@@ -17,7 +18,9 @@ namespace pbd::scene {
 struct DumpFrame {
   double walltime = 0;             ///< [s]
   std::uint32_t timestamp = 0;     ///< device timestamp
-  std::vector<std::uint16_t> depth;   ///< 640*480 raw disparity
+  int width = 0, height = 0;       ///< of the file's header (a Kinect's: 640x480)
+  std::string file;                ///< path of the file it was read from
+  std::vector<std::uint16_t> depth;   ///< width*height raw disparity
 };
 
 /// Streams frames into a dump folder (created if missing; an existing INDEX.txt is replaced).
@@ -42,8 +45,11 @@ class DumpWriter {
 };
 
 /// Reads every depth frame of a dump (other entries are skipped). Throws std::runtime_error naming the
-/// file and what is wrong (missing INDEX.txt, bad name, bad header, short data).
-std::vector<DumpFrame> read_fakenect_dump(const std::string& dir);
+/// file and what is wrong (missing INDEX.txt, bad name, a listed file missing, bad header, a size above
+/// kMaxDumpSide, short data).
+/// At most `max_frames` depth frames are read (the first ones; 0: all).
+std::vector<DumpFrame> read_fakenect_dump(const std::string& dir, std::size_t max_frames = 0);
+inline constexpr int kMaxDumpSide = 4096;   ///< largest width / height a dump header may give (bounds the allocation)
 
 /// The depth file name for (walltime, timestamp): "d-%.6f-%u.pgm".
 std::string depth_file_name(double walltime, std::uint32_t timestamp);
