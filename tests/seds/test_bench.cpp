@@ -479,6 +479,7 @@ TEST(TrainMotion, DefaultShapingMakesEveryReproductionArriveWithinTwiceTheDurati
   TrainConfig raw = c;
   raw.shaping.max_speed_factor = 0.0;
   raw.shaping.min_rate_factor = 0.0;
+  raw.shaping.arrival_horizon = 0.0;
   const TrainOutcome shaped = train_motion(demos, c), learned = train_motion(demos, raw);
   ASSERT_NE(shaped.result.status, TrainStatus::Failed) << shaped.result.message;
   ASSERT_NE(learned.result.status, TrainStatus::Failed) << learned.result.message;
@@ -489,6 +490,132 @@ TEST(TrainMotion, DefaultShapingMakesEveryReproductionArriveWithinTwiceTheDurati
   EXPECT_EQ(with.reached, 3) << "worst t/T " << with.mean.reach_ratio;
   EXPECT_LE(with.mean.reach_ratio, 2.0);
   EXPECT_LT(with.mean.vrmse, 1.5 * without.mean.vrmse + 1.0);  // mm/s; the demos move at up to ~30 mm/s
+  // This motion needs no more than the default speed floor: the arrival calibration checked and left it alone.
+  EXPECT_EQ(shaped.arrival.demos, 3);
+  EXPECT_EQ(shaped.arrival.reached_before, 3);
+  EXPECT_FALSE(shaped.arrival.raised);
+  EXPECT_EQ(learned.arrival.demos, 0) << "arrival_horizon 0 switches the calibration off";
+}
+
+// A straight demo from (x0, 0) to the origin in `duration` seconds, `n` samples, m.
+Demo straight_demo(double x0, double duration, int n) {
+  Demo d;
+  d.pos.resize(2, n);
+  d.vel.resize(2, n);
+  for (int j = 0; j < n; ++j) {
+    const double s = static_cast<double>(j) / (n - 1);
+    d.t.push_back(s * duration);
+    d.pos.col(j) << x0 * (1.0 - s), 0.0;
+    d.vel.col(j) << -x0 / duration, 0.0;
+  }
+  return d;
+}
+
+// One linear component ẋ = A x (normalised = original: target 0, scale 1).
+DsModel linear_model(const Eigen::Matrix2d& A) {
+  DsModel m;
+  m.name = "linear";
+  m.d = 2;
+  m.priors = Eigen::VectorXd::Ones(1);
+  m.mu = Eigen::MatrixXd::Zero(2, 1);
+  m.sigma = {Eigen::MatrixXd::Identity(2, 2)};
+  m.A = {A};
+  m.P = Eigen::MatrixXd::Identity(2, 2);
+  m.target = Eigen::VectorXd::Zero(2);
+  m.units = "m";
+  return m;
+}
+
+// Item 3 (every reproduction arrives in bounded time) where the default speed floor is not enough: a stable field that
+// spirals in at radial rate 0.05/s (100 s to 1 % of the way) from a 1 s demo. The calibration raises the shaping to
+// what makes the demo's reproduction arrive within 2 T and no further (10 % less approach rate does not arrive);
+// a field that arrives by itself is left as it is; bad factors are named.
+TEST(ArrivalCalibration, RaisesTheShapingJustEnoughForEveryTrainingDemoToArrive) {
+  DemoSet demos;
+  demos.name = "spiral";
+  demos.units = "m";
+  demos.demos = {straight_demo(1.0, 1.0, 101)};
+  Eigen::Matrix2d spiral;
+  spiral << -0.05, -2.0, 2.0, -0.05;
+  const ShapingConfig cfg;
+  DsModel m = linear_model(spiral);
+  m.shaping = default_shaping(demos, m.target, m.P, cfg);
+  const VelocityShaping configured = m.shaping;
+  ASSERT_GT(configured.min_rate, 0.0);
+  EXPECT_EQ(evaluate(m, demos).reached, 0) << "the default shaping alone should leave it short";
+
+  ShapingConfig off = cfg;
+  off.arrival_horizon = 0.0;
+  DsModel untouched = m;
+  EXPECT_EQ(calibrate_arrival(untouched, demos, off).demos, 0);
+  EXPECT_EQ(untouched.shaping, configured);
+
+  const ArrivalCalibration a = calibrate_arrival(m, demos, cfg);
+  EXPECT_EQ(a.demos, 1);
+  EXPECT_EQ(a.reached_before, 0);
+  EXPECT_EQ(a.reached, 1);
+  EXPECT_TRUE(a.raised);
+  EXPECT_NE(a.note().find("1/1"), std::string::npos) << a.note();
+  ASSERT_GT(m.shaping.approach_rate, 0.0) << "a speed floor cannot hurry a flow that circles: the approach term must";
+  EXPECT_NEAR(m.shaping.approach_rate, a.approach_factor, 1e-12);  // T_ref = 1 s
+  EXPECT_NEAR(m.shaping.min_rate, a.floor_factor, 1e-12);
+  EXPECT_EQ(m.shaping.max_speed, configured.max_speed);
+  const MetricsReport after = evaluate(m, demos);
+  EXPECT_EQ(after.reached, 1);
+  EXPECT_LE(after.mean.reach_ratio, 2.0);
+  DsModel less = m;
+  less.shaping.approach_rate *= 0.9;
+  EXPECT_EQ(evaluate(less, demos).reached, 0) << "the calibration should stop at the smallest rate that arrives";
+  // ln(100)/2 s ≈ 2.3/s reaches 1 % in 2 T wherever the approach term acts in full; its smooth onset and the speed
+  // limit (1.5 × the demo's speed) take a little of that away, so the rate found is of that order, not a multiple.
+  EXPECT_LT(m.shaping.approach_rate, 4.0);
+
+  DsModel fast = linear_model(-3.0 * Eigen::Matrix2d::Identity());
+  fast.shaping = default_shaping(demos, fast.target, fast.P, cfg);
+  const VelocityShaping fast_shaping = fast.shaping;
+  const ArrivalCalibration b = calibrate_arrival(fast, demos, cfg);
+  EXPECT_EQ(b.reached_before, 1);
+  EXPECT_FALSE(b.raised);
+  EXPECT_EQ(fast.shaping, fast_shaping);
+
+  for (const auto& [field, value] : std::vector<std::pair<std::string, double>>{
+           {"arrival_horizon", -1.0}, {"max_floor_multiple", 0.5}, {"fragment_fraction", 1.0}, {"approach_min_factor", 0.0}}) {
+    ShapingConfig bad = cfg;
+    if (field == "arrival_horizon") bad.arrival_horizon = value;
+    if (field == "max_floor_multiple") bad.max_floor_multiple = value;
+    if (field == "fragment_fraction") bad.fragment_fraction = value;
+    if (field == "approach_min_factor") bad.approach_min_factor = value;
+    DsModel x = linear_model(spiral);
+    try {
+      calibrate_arrival(x, demos, bad);
+      ADD_FAILURE() << field << " = " << value << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+}
+
+// A fragment (a demo much shorter than the others) is held to 2 T_ref, not to twice its own 0.2 s:
+// otherwise it alone sets a far higher approach rate for the whole motion.
+TEST(ArrivalCalibration, AFragmentIsHeldToTheReferenceDurationNotItsOwn) {
+  DemoSet demos;
+  demos.name = "spiral";
+  demos.units = "m";
+  demos.demos = {straight_demo(1.0, 1.0, 101), straight_demo(1.0, 1.0, 101), straight_demo(1.0, 1.0, 101),
+                 straight_demo(0.2, 0.2, 21)};
+  Eigen::Matrix2d spiral;
+  spiral << -0.05, -2.0, 2.0, -0.05;
+  ShapingConfig with_fragments = ShapingConfig{};
+  with_fragments.fragment_fraction = 0.0;  // every demo held to its own duration
+  DsModel a = linear_model(spiral), b = a;
+  a.shaping = b.shaping = default_shaping(demos, a.target, a.P, ShapingConfig{});
+  const ArrivalCalibration ca = calibrate_arrival(a, demos, ShapingConfig{});
+  const ArrivalCalibration cb = calibrate_arrival(b, demos, with_fragments);
+  EXPECT_EQ(ca.reached, 4);
+  EXPECT_EQ(cb.reached, 4);
+  EXPECT_GT(cb.approach_factor + cb.floor_factor, 2.0 * (ca.approach_factor + ca.floor_factor))
+      << "own-duration horizon: approach " << cb.approach_factor << ", floor " << cb.floor_factor
+      << "; reference-duration horizon: approach " << ca.approach_factor << ", floor " << ca.floor_factor;
 }
 
 }  // namespace

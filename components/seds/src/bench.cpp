@@ -102,7 +102,9 @@ ModelFile model_file(const TrainOutcome& out, const TrainConfig& c, const Metric
                {"shaping_factors", "max_speed " + num(c.shaping.max_speed_factor, 6) + ", onset " + num(c.shaping.onset_factor, 6) +
                                        ", min_rate " + num(c.shaping.min_rate_factor, 6) + ", rate_radius " +
                                        num(c.shaping.rate_radius_factor, 6) + ", approach_rate " +
-                                       num(c.shaping.approach_rate_factor, 6)},
+                                       num(c.shaping.approach_rate_factor, 6) + ", arrival_horizon " +
+                                       num(c.shaping.arrival_horizon, 6)},
+               {"arrival", out.arrival.demos > 0 ? out.arrival.note() : std::string("not checked")},
                {"max_iterations", std::to_string(s.max_iterations)},
                {"restarts", std::to_string(s.restarts)},
                {"tolerance", num(s.tolerance, 6)},
@@ -351,6 +353,10 @@ BenchReport run_bench(const BenchOptions& options, const std::function<void(int,
       r.solver = out.result.solver;
       r.status = to_string(out.result.status);
       if (out.result.status == TrainStatus::Failed) r.status += ": " + out.result.message;
+      r.arrival = out.arrival;
+      if (out.arrival.raised)
+        r.status += "; shaping raised for arrival: floor " + num(out.arrival.floor_factor, 3) + "/T_ref, approach " +
+                    num(out.arrival.approach_factor, 3) + "/T_ref";
       if (out.result.status != TrainStatus::Failed && out.result.model.k() > 0) {
         const DsModel& m = out.result.model;
         const MetricsReport tr = evaluate(m, out.prepared, o.metrics);
@@ -441,6 +447,9 @@ std::string header_text(const BenchReport& rep) {
     << (t.shaping.max_speed_factor > 0 ? num(t.shaping.max_speed_factor, 3) + "× v_ref" : std::string("none")) << ", speed floor "
     << (t.shaping.min_rate_factor > 0 ? num(t.shaping.min_rate_factor, 3) + "/T_ref" : std::string("none")) << ", approach "
     << (t.shaping.approach_rate_factor > 0 ? num(t.shaping.approach_rate_factor, 3) + "/T_ref" : std::string("none"))
+    << (t.shaping.arrival_horizon > 0 ? ", raised where a training demo does not arrive within " +
+                                            num(t.shaping.arrival_horizon, 3) + " T"
+                                      : std::string(", no arrival calibration"))
     << ", seed " << t.seed << ". Preprocessing: " << describe(t.preprocess)
     << "; test demos get the same preprocessing with the model's target.";
   return h.str();

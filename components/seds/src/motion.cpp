@@ -14,6 +14,7 @@
 #include <cmath>
 #include <exception>
 #include <functional>
+#include <iomanip>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -62,6 +63,7 @@ struct Fit {
   SedsResult result;
   double em_seconds = 0.0;
   int em_iterations = 0;
+  ArrivalCalibration arrival;
 };
 
 Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode mode, const TrainConfig& c,
@@ -95,6 +97,7 @@ Fit fit_one(const TrainingSet& ts, const DemoSet& prepared, int K, StabilityMode
       r.message = std::string("train_seds returned an invalid model (") + e.what() + "); " + r.message;
       r.status = TrainStatus::Failed;
     }
+    if (r.status != TrainStatus::Failed) f.arrival = calibrate_arrival(r.model, prepared, c.shaping);
   }
   return f;
 }
@@ -139,7 +142,170 @@ HeldOut score(const DsModel& m, const DemoSet& heldout) {
   return h;
 }
 
+// Linear interpolation between order statistics; 0 for an empty set.
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  return i + 1 < v.size() ? v[i] + (pos - static_cast<double>(i)) * (v[i + 1] - v[i]) : v[i];
+}
+
+// T_ref: the lower quartile of the demos' durations (demos of one motion differ; a short demo must arrive in 2 of its
+// own durations too, and the quartile ignores a fragment).
+double reference_duration(const DemoSet& prepared) {
+  std::vector<double> durations;
+  for (const Demo& d : prepared.demos)
+    if (d.pos.cols() >= 2) durations.push_back(d.t.back() - d.t.front());
+  return quantile(durations, 0.25);
+}
+
+// The arrival check of metrics::evaluate (reach): RK4 at the demo's mean step from its start, within
+// max(1 mm, 1 % of its path length) of the target within horizon × its duration.
+bool arrives(const DsEvaluator& ds, const Demo& d, double mm, double horizon) {
+  const double duration = d.t.back() - d.t.front();
+  ReproduceOptions ro;
+  ro.dt = duration / static_cast<double>(d.pos.cols() - 1);
+  ro.max_time = horizon * duration;
+  ro.tolerance = std::max(mm, 0.01 * path_length(d.pos));
+  return reproduce(ds, d.pos.col(0), ro).converged;
+}
+
 }  // namespace
+
+std::string ArrivalCalibration::note() const {
+  if (demos == 0) return "";
+  std::ostringstream os;
+  if (!raised) {
+    os << reached << "/" << demos << " training demos arrive";
+    if (reached < demos) os << " (no approach rate up to the limit made every one arrive)";
+    return os.str();
+  }
+  os << std::setprecision(3) << "speed floor " << floor_factor << "/T_ref, approach term " << approach_factor << "/T_ref: "
+     << reached_before << "/" << demos << " training demos arrived in time with the configured shaping, " << reached
+     << "/" << demos << " with this";
+  return os.str();
+}
+
+ArrivalCalibration calibrate_arrival(DsModel& m, const DemoSet& prepared, const ShapingConfig& c) {
+  if (!(c.arrival_horizon >= 0) || !std::isfinite(c.arrival_horizon))
+    throw Error("train: shaping option arrival_horizon = " + std::to_string(c.arrival_horizon) + " is invalid (>= 0)");
+  if (c.arrival_horizon > 0 && (!(c.approach_min_factor > 0) || !(c.max_approach_factor >= c.approach_min_factor) ||
+                                !std::isfinite(c.max_approach_factor)))
+    throw Error("train: shaping options approach_min_factor = " + std::to_string(c.approach_min_factor) +
+                ", max_approach_factor = " + std::to_string(c.max_approach_factor) +
+                " are invalid (need 0 < approach_min_factor <= max_approach_factor)");
+  if (c.arrival_horizon > 0 && !(c.fragment_fraction >= 0 && c.fragment_fraction < 1))
+    throw Error("train: shaping option fragment_fraction = " + std::to_string(c.fragment_fraction) +
+                " is invalid (in [0, 1))");
+  if (c.arrival_horizon > 0 && (!(c.max_floor_multiple >= 1) || !std::isfinite(c.max_floor_multiple)))
+    throw Error("train: shaping option max_floor_multiple = " + std::to_string(c.max_floor_multiple) +
+                " is invalid (>= 1)");
+  ArrivalCalibration a;
+  const double T = reference_duration(prepared);
+  a.approach_factor = T > 0 ? m.shaping.approach_rate * T : 0.0;
+  a.floor_factor = T > 0 ? m.shaping.min_rate * T : 0.0;
+  if (c.arrival_horizon == 0 || m.k() == 0 || !(T > 0)) return a;
+  std::vector<const Demo*> demos;
+  std::vector<double> lengths;
+  for (const Demo& d : prepared.demos)
+    if (d.pos.cols() >= 2 && d.t.back() > d.t.front() && path_length(d.pos) > 0) {
+      demos.push_back(&d);
+      lengths.push_back(path_length(d.pos));
+    }
+  if (demos.empty()) return a;
+  // A fragment (path shorter than fragment_fraction × the median path) is held to arrival_horizon × T_ref instead of
+  // its own duration: a 1.4 s piece of a 12–18 s motion (LAIR two_roads) would otherwise set the rate for the motion.
+  std::vector<double> horizons;
+  const double median_length = quantile(lengths, 0.5);
+  for (std::size_t i = 0; i < demos.size(); ++i) {
+    const double duration = demos[i]->t.back() - demos[i]->t.front();
+    const bool fragment = lengths[i] < c.fragment_fraction * median_length;
+    horizons.push_back(c.arrival_horizon * (fragment ? std::max(duration, T) / duration : 1.0));
+  }
+  DsEvaluator ds(m);
+  const double mm = one_millimetre_in(prepared.units);
+  const VelocityShaping given = m.shaping;
+  const auto shaping = [&](double floor, double approach) {
+    VelocityShaping s = given;
+    s.min_rate = floor / T;
+    s.approach_rate = approach / T;
+    return s;
+  };
+  const auto count = [&](const VelocityShaping& s) {
+    ds.set_shaping(s);
+    int n = 0;
+    for (std::size_t i = 0; i < demos.size(); ++i) n += arrives(ds, *demos[i], mm, horizons[i]) ? 1 : 0;
+    return n;
+  };
+  const auto vrmse = [&](const VelocityShaping& s) {  // of the executed field on the training demos
+    ds.set_shaping(s);
+    double sq = 0.0;
+    long pts = 0;
+    for (const Demo* d : demos) {
+      if (d->vel.cols() != d->pos.cols()) continue;
+      sq += (ds.velocities(d->pos) - d->vel).squaredNorm();
+      pts += d->pos.cols();
+    }
+    return pts > 0 ? std::sqrt(sq / static_cast<double>(pts)) : 0.0;
+  };
+  const int n = static_cast<int>(demos.size());
+  a.demos = n;
+  a.reached_before = a.reached = count(given);
+  if (a.reached == n) return a;
+  // For each speed floor on its ladder (the given one, ×2, ×4, .. up to max_floor_multiple; the floor can only be raised
+  // where there is one), the smallest approach rate that makes every training demo arrive: up the approach ladder,
+  // then bisection between the last rung that failed and the first that did not. Of these, the shaping whose executed
+  // field is closest to the training demos' velocities; if none makes every demo arrive, the one that makes the most.
+  struct Option {
+    double floor = 0, approach = 0, vrmse = 0;
+    int reached = -1;
+  };
+  Option best;
+  const auto better = [](const Option& x, const Option& y) {
+    return x.reached != y.reached ? x.reached > y.reached : x.vrmse < y.vrmse;
+  };
+  std::vector<double> floors{a.floor_factor};
+  if (a.floor_factor > 0)
+    for (double f = 2.0 * a.floor_factor; f <= c.max_floor_multiple * a.floor_factor * (1.0 + 1e-9); f *= 2.0)
+      floors.push_back(f);
+  for (double floor : floors) {
+    Option o;
+    o.floor = floor;
+    double lo = a.approach_factor, hi = -1.0;
+    int r = floor == a.floor_factor ? a.reached : count(shaping(floor, lo));
+    if (r == n) hi = lo;
+    o.approach = lo;
+    o.reached = r;
+    for (double f = std::max(c.approach_min_factor, a.approach_factor * std::sqrt(2.0));
+         hi < 0 && f <= c.max_approach_factor * (1.0 + 1e-9); f *= std::sqrt(2.0)) {
+      r = count(shaping(floor, f));
+      if (r > o.reached) {
+        o.reached = r;
+        o.approach = f;
+      }
+      if (r == n) hi = f;
+      else lo = f;
+    }
+    if (hi > lo) {
+      for (int i = 0; i < 3; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (count(shaping(floor, mid)) == n ? hi : lo) = mid;
+      }
+      o.approach = hi;
+    }
+    o.vrmse = vrmse(shaping(o.floor, o.approach));
+    if (best.reached < 0 || better(o, best)) best = o;
+  }
+  if (best.reached > a.reached_before) {
+    m.shaping = shaping(best.floor, best.approach);
+    a.floor_factor = best.floor;
+    a.approach_factor = best.approach;
+    a.raised = true;
+    a.reached = best.reached;
+  }
+  return a;
+}
 
 const char* to_string(Selection s) { return s == Selection::Bic ? "bic" : "cross-validation"; }
 
@@ -188,15 +354,7 @@ VelocityShaping default_shaping(const DemoSet& prepared, const Eigen::VectorXd& 
     s.max_speed = c.max_speed_factor * v_ref;
     s.speed_onset = c.onset_factor * v_ref;
   }
-  // T_ref: the lower quartile of the durations (demos of one motion differ; a short demo must arrive in 2 of its
-  // own durations too, and the quartile ignores a fragment), r_ref: the median start distance.
-  const auto quantile = [](std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const std::size_t i = static_cast<std::size_t>(pos);
-    return i + 1 < v.size() ? v[i] + (pos - static_cast<double>(i)) * (v[i + 1] - v[i]) : v[i];
-  };
+  // T_ref (reference_duration: the lower quartile of the durations), r_ref: the median start distance.
   const double T = quantile(durations, 0.25), r = median(starts);
   if (c.min_rate_factor > 0 && T > 0 && r > 0) {
     s.min_rate = c.min_rate_factor / T;
@@ -215,6 +373,10 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   if (!(c.selection_tolerance >= 0)) throw Error("train: selection_tolerance must be >= 0");
   if (c.max_training_points < 0) throw Error("train: max_training_points must be >= 0 (0 = all)");
   default_shaping(DemoSet{}, Eigen::VectorXd(), Eigen::MatrixXd(), c.shaping);  // checks the factors before any work
+  {
+    DsModel none;
+    calibrate_arrival(none, DemoSet{}, c.shaping);  // the same for the arrival calibration's
+  }
   TrainOutcome out;
   // The demos as the model will be compared with them, and the target every fit (folds too) uses.
   Eigen::VectorXd target;
@@ -251,6 +413,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     out.k = c.k;
     out.em_seconds = f.em_seconds;
     out.em_iterations = f.em_iterations;
+    out.arrival = f.arrival;
     out.seconds = since(t0);
     return out;
   }
@@ -315,6 +478,8 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
     out.result.model.name = demos.name;
     if (out.result.model.k() > 0)
       out.result.model.shaping = default_shaping(out.prepared, out.result.model.target, out.result.model.P, c.shaping);
+    if (out.result.status != TrainStatus::Failed && out.result.model.k() > 0)
+      out.arrival = calibrate_arrival(out.result.model, out.prepared, c.shaping);
     ch.train_cost = out.result.final_cost;
     ch.status = to_string(out.result.status);
     out.k = ch.k;
@@ -456,6 +621,7 @@ TrainOutcome train_motion(const DemoSet& demos, const TrainConfig& c, const Prog
   out.k = sel.candidates[static_cast<std::size_t>(chosen)].k;
   out.em_seconds = full[static_cast<std::size_t>(chosen)].em_seconds;
   out.em_iterations = full[static_cast<std::size_t>(chosen)].em_iterations;
+  out.arrival = full[static_cast<std::size_t>(chosen)].arrival;
   out.selection_seconds = since(ts0);
   out.seconds = since(t0);
   return out;

@@ -77,6 +77,7 @@ int train(const Args& args) {
             << "cost " << std::setprecision(6) << r.initial_cost << " → " << r.final_cost << "\n"
             << "stability margin " << seds::stability_margin_formula(r.model) << " = " << std::setprecision(4) << r.stability_margin
             << (r.stability_margin < 0 ? " (stable)" : " (NOT stable)") << "\n";
+  if (out.arrival.demos > 0) std::cout << "arrival: " << out.arrival.note() << "\n";
   if (r.status == seds::TrainStatus::Failed || r.model.k() == 0) {
     std::cerr << "pbd train: training failed: " << r.message << "\n";
     return 1;

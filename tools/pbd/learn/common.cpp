@@ -229,10 +229,12 @@ std::string training_config(const ParsedArgs& a, seds::TrainConfig& c) {
   if (a.has("--min-rate-factor")) c.shaping.min_rate_factor = one_number(a, "--min-rate-factor", 0.0, 1e6);
   if (a.has("--rate-radius-factor")) c.shaping.rate_radius_factor = one_number(a, "--rate-radius-factor", 1e-6, 1e6);
   if (a.has("--approach-rate-factor")) c.shaping.approach_rate_factor = one_number(a, "--approach-rate-factor", 0.0, 1e6);
+  if (a.has("--arrival-horizon")) c.shaping.arrival_horizon = one_number(a, "--arrival-horizon", 0.0, 1e6);
   if (a.has("--no-shaping")) {
     c.shaping.max_speed_factor = 0.0;
     c.shaping.min_rate_factor = 0.0;
     c.shaping.approach_rate_factor = 0.0;
+    c.shaping.arrival_horizon = 0.0;
   }
   if (c.shaping.max_speed_factor > 0 && !(c.shaping.onset_factor < c.shaping.max_speed_factor))
     throw UsageError("--speed-onset-factor must be below --max-speed-factor (" + std::to_string(c.shaping.max_speed_factor) + ")");

@@ -21,7 +21,7 @@ inline const std::set<std::string>& training_option_names() {
                                        "--select", "--criterion", "--k-tolerance", "--folds", "--threads", "--max-points", "--em-tol", "--tolerance",
                                        // shaping of the trained model (pbd::seds::ShapingConfig)
                                        "--max-speed-factor", "--speed-onset-factor", "--min-rate-factor",
-                                       "--rate-radius-factor", "--approach-rate-factor",
+                                       "--rate-radius-factor", "--approach-rate-factor", "--arrival-horizon",
                                        // preprocessing (pbd::seds::PreprocessOptions)
                                        "--velocity",   "--sg-window", "--sg-order",  "--trim",     "--resample",
                                        "--resample-mode", "--target", "--scale",     "--end-tolerance", "--subsample"};
@@ -45,7 +45,9 @@ inline const char* training_usage() {
          "         [--speed-onset-factor F] (speed limit F × the demos' 99th-percentile speed, 0 = none) [--min-rate-factor F]\n"
          "         [--rate-radius-factor F] (speed floor: rate F / the lower quartile of the demos' durations within F × their start\n"
          "         distance of the target, 0 = none) [--approach-rate-factor F] (distance to the target shrinks at\n"
-         "         least at rate F / that duration, 0 = none) [--no-shaping]\n"
+         "         least at rate F / that duration, 0 = none) [--arrival-horizon H] (after the fit, if a training demo's\n"
+         "         reproduction does not reach the target within H × its duration, the speed floor and approach term are\n"
+         "         raised until every one does; default 2, 0 = off) [--no-shaping] (all of these off)\n"
          "  Preprocessing (pbd::seds::preprocess): [--velocity fd|sg|recorded] [--sg-window N] [--sg-order N] [--sg-smooth]\n"
          "         [--trim FRACTION] [--resample N[:time|:arclength]] [--resample-mode time|arclength] [--target x,y,..]\n"
          "         [--scale rms|max|none|VALUE] [--end-tolerance FRACTION] [--no-end-check] [--shift-to-target]\n"

@@ -48,7 +48,37 @@ struct ShapingConfig {
                                      ///< 1 % of the start distance in 2 T_ref from anywhere the speed limit allows; 2.3:
                                      ///< LAIR split 4/2 22 of 22 test reproductions arrive instead of 20, at +36 % test
                                      ///< Vrmse, +11 % SEA; HelloWorld +17 % / +19 %: docs/results_datasets.md)
+  /// Arrival calibration (issue item "every reproduction reaches the target in bounded time"): after each fit, the
+  /// reproduction (RK4, the demo's mean step) from every training demo's start must come within max(1 mm, 1 % of
+  /// that demo's path length) of the target within arrival_horizon × that demo's duration. A model whose demos all
+  /// arrive is left as it is. Otherwise, for the speed floor as configured and raised ×2, ×4, .. (at most
+  /// max_floor_multiple times), the smallest approach rate that makes every one arrive (a ladder ×√2 from
+  /// approach_min_factor/T_ref to max_approach_factor/T_ref, refined by bisection); of these the shaping whose executed
+  /// field is closest to the training demos' velocities (Vrmse) is kept. Only the motions that need it pay for it
+  /// (a global approach_rate_factor 2.3 cost every HelloWorld letter 17 % Vrmse).
+  double arrival_horizon = 2.0;      ///< in demo durations; 0 = no calibration; else > 0
+  double approach_min_factor = 0.25; ///< the first rung of the approach ladder [1/T_ref]; > 0
+  double max_approach_factor = 16.0; ///< the last rung [1/T_ref]; ≥ approach_min_factor
+  double max_floor_multiple = 4.0;   ///< the speed floor is raised at most this many times; ≥ 1 (1: never)
+  double fragment_fraction = 0.25;   ///< a training demo whose path is shorter than this × the median path (a fragment)
+                                     ///< must arrive within arrival_horizon × max(its duration, T_ref); in [0, 1)
 };
+
+/// What the arrival calibration did to one model (ShapingConfig::arrival_horizon).
+struct ArrivalCalibration {
+  int demos = 0;                  ///< training demos checked (0: calibration off or nothing to check)
+  int reached_before = 0;         ///< of which arrived in time with the configured shaping
+  int reached = 0;                ///< of which arrive in time with the returned shaping
+  double approach_factor = 0.0;   ///< approach rate × T_ref of the returned shaping (= the configured factor if unchanged)
+  double floor_factor = 0.0;      ///< speed floor rate × T_ref of the returned shaping
+  bool raised = false;            ///< the shaping was changed (approach term and/or speed floor raised)
+  std::string note() const;       ///< one line for tables and logs ("" when nothing was checked)
+};
+
+/// The arrival check and calibration train_motion applies to every fitted model: `model.shaping` (default_shaping
+/// output) is raised in its speed floor and approach rate as ShapingConfig::arrival_horizon describes. `prepared`: the demos the
+/// model was fitted to (original units, prepare_demos output). Throws Error for invalid factors (naming the field).
+ArrivalCalibration calibrate_arrival(DsModel& model, const DemoSet& prepared, const ShapingConfig& config);
 
 /// The shaping `train_motion` gives a model trained on `prepared` (prepare_demos output, original units) with
 /// Lyapunov matrix P (empty = I) and target. Throws Error if the factors are invalid (naming the field and value).
@@ -136,6 +166,7 @@ struct TrainOutcome {
   int k = 0;                      ///< the K used
   double em_seconds = 0.0;        ///< wall-clock time of the chosen fit's k-means + EM [s]
   int em_iterations = 0;          ///< EM iterations of the chosen fit
+  ArrivalCalibration arrival;     ///< the arrival calibration of the returned model's shaping
   double selection_seconds = 0.0; ///< wall-clock time of the selection (all candidates, all folds, in parallel) [s]
   double seconds = 0.0;           ///< wall-clock time of the whole call (preprocessing + selection + EM + SEDS) [s]
 };
@@ -225,6 +256,7 @@ struct BenchRow {
   double seds_seconds = 0.0;      ///< of which the SEDS optimiser (train_seds) [s]
   int evaluations = 0;            ///< cost evaluations of the optimiser
   int reached = 0;                ///< test demos whose reproduction reached the target in time (MetricsReport::reached)
+  ArrivalCalibration arrival;     ///< what the arrival calibration did to the model's shaping (on its training demos)
   ModelSelection selection;       ///< how K was chosen (empty when given)
   double stability_margin = 0.0;  ///< ds.hpp stability_margin: max_k λ_max(A_k + A_kᵀ) or of A_kᵀP + P A_k (< 0: stable)
   std::string solver;             ///< the solver that ran (e.g. "ipopt" when Solver::Auto chose it)
