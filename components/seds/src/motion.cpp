@@ -161,14 +161,37 @@ double reference_duration(const DemoSet& prepared) {
 }
 
 // The arrival check of metrics::evaluate (reach): RK4 at the demo's mean step from its start, within
-// max(1 mm, 1 % of its path length) of the target within horizon × its duration.
+// max(1 mm, 1 % of its path length) of the target within horizon × its duration. The same steps and arithmetic as
+// reproduce() with ReproduceOptions{dt, max_time, tolerance} (so the same verdict), without recording the path and
+// with four field evaluations per step instead of five.
 bool arrives(const DsEvaluator& ds, const Demo& d, double mm, double horizon) {
   const double duration = d.t.back() - d.t.front();
-  ReproduceOptions ro;
-  ro.dt = duration / static_cast<double>(d.pos.cols() - 1);
-  ro.max_time = horizon * duration;
-  ro.tolerance = std::max(mm, 0.01 * path_length(d.pos));
-  return reproduce(ds, d.pos.col(0), ro).converged;
+  const double h = duration / static_cast<double>(d.pos.cols() - 1);
+  const double tolerance = std::max(mm, 0.01 * path_length(d.pos));
+  const long steps = static_cast<long>(std::ceil(horizon * duration / h - 1e-9));
+  const int n = ds.dim();
+  const Eigen::VectorXd& target = ds.target();
+  double x[kMaxDim], k1[kMaxDim], k2[kMaxDim], k3[kMaxDim], k4[kMaxDim], tmp[kMaxDim];
+  for (int i = 0; i < n; ++i) x[i] = d.pos(i, 0);
+  for (long j = 0;; ++j) {
+    double dist2 = 0.0;
+    bool finite = true;
+    for (int i = 0; i < n; ++i) {
+      const double e = x[i] - target(i);
+      dist2 += e * e;
+      finite = finite && std::isfinite(x[i]);
+    }
+    if (std::sqrt(dist2) <= tolerance) return true;
+    if (j >= steps || !finite) return false;
+    ds.velocity(x, k1);
+    for (int i = 0; i < n; ++i) tmp[i] = x[i] + 0.5 * h * k1[i];
+    ds.velocity(tmp, k2);
+    for (int i = 0; i < n; ++i) tmp[i] = x[i] + 0.5 * h * k2[i];
+    ds.velocity(tmp, k3);
+    for (int i = 0; i < n; ++i) tmp[i] = x[i] + h * k3[i];
+    ds.velocity(tmp, k4);
+    for (int i = 0; i < n; ++i) x[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  }
 }
 
 }  // namespace
