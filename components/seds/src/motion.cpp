@@ -200,13 +200,13 @@ std::string ArrivalCalibration::note() const {
   if (demos == 0) return "";
   std::ostringstream os;
   if (!raised) {
-    os << reached << "/" << demos << " training demos arrive";
-    if (reached < demos) os << " (no approach rate up to the limit made every one arrive)";
+    os << reached << "/" << demos << " training demos arrive in time";
+    if (reached < demos) os << " (no speed floor or approach rate up to the limits made every one arrive)";
     return os.str();
   }
   os << std::setprecision(3) << "speed floor " << floor_factor << "/T_ref, approach term " << approach_factor << "/T_ref: "
-     << reached_before << "/" << demos << " training demos arrived in time with the configured shaping, " << reached
-     << "/" << demos << " with this";
+     << reached << "/" << demos << " training demos arrive in time (" << reached_before << "/" << demos
+     << " with the configured shaping)";
   return os.str();
 }
 
