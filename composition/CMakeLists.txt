@@ -17,7 +17,7 @@ target_include_directories(pbd_runtime PUBLIC
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(pbd_runtime
   PUBLIC pbd::idl fastrtps fastcdr Threads::Threads
-  PRIVATE pbd::idl_introspect yaml-cpp tinyxml2::tinyxml2 ${CMAKE_DL_LIBS} pbd::warnings)
+  PRIVATE pbd::idl_introspect yaml-cpp tinyxml2::tinyxml2 OpenSSL::Crypto ${CMAKE_DL_LIBS} pbd::warnings)
 target_compile_features(pbd_runtime PUBLIC cxx_std_17)
 # Where the runtime finds the default QoS profiles when a composition names none (build tree / install).
 target_compile_definitions(pbd_runtime PRIVATE

@@ -318,6 +318,11 @@ private:
 
   void read_dds(const Entry& e, Composition& c, std::map<std::string, YAML::Node>& later);
   void read_plugins(const Entry& e, Composition& c);
+  void read_security(const Entry& e, Composition& c);
+  bool read_topic_list(const Entry& e, const std::string& key, std::vector<std::string>& out);
+  void read_grant(const Entry& e, const std::string& key, TopicGrant& g, std::string* machine);
+  void check_security(Composition& c, const YAML::Node& root);
+  std::map<std::string, YAML::Node> grant_nodes_;   // security.grants.PROCESS → where
   void read_machines(const Entry& e, Composition& c);
   void read_process(const YAML::Node& n, size_t index, Composition& c,
                     std::map<std::string, SourceRef>& component_names, std::map<std::string, SourceRef>& process_names,
@@ -438,6 +443,138 @@ void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML
     } else if (d.key == "lease_announcement_s") {
       double v = 0;
       if (get_double(d, key, 0.0, true, 60.0, "s", v)) c.dds.lease_announcement_s = v;
+    }
+  }
+}
+
+bool Loader::read_topic_list(const Entry& e, const std::string& key, std::vector<std::string>& out) {
+  if (e.value.IsScalar()) {
+    out.push_back(e.value.Scalar());
+    return true;
+  }
+  if (!e.value.IsSequence()) {
+    error(at(e), key, "expected a topic name or pattern, or a list of them, got " + kind_of(e.value));
+    return false;
+  }
+  for (size_t i = 0; i < e.value.size(); ++i) {
+    const YAML::Node n = e.value[i];
+    if (!n.IsScalar() || n.Scalar().empty()) {
+      error(n, key + "[" + std::to_string(i) + "]", "expected a topic name or pattern, got " + kind_of(n));
+      continue;
+    }
+    out.push_back(n.Scalar());
+  }
+  return true;
+}
+
+void Loader::read_grant(const Entry& e, const std::string& key, TopicGrant& g, std::string* machine) {
+  std::vector<std::string> allowed{"writes", "reads"};
+  if (machine) allowed.push_back("machine");
+  g.where = ref(e.key_node, key);
+  for (const auto& f : entries(e.value, e.key_node, key, &allowed)) {
+    const std::string k = key + "." + f.key;
+    if (f.key == "writes") read_topic_list(f, k, g.writes);
+    else if (f.key == "reads") read_topic_list(f, k, g.reads);
+    else if (get_string(f, k, *machine)) grant_nodes_[key + ".machine"] = at(f);
+  }
+}
+
+/// `security:` (docs/security.md): keystore, protect, default, command_topics, grants, identities, validity_days.
+void Loader::read_security(const Entry& e, Composition& c) {
+  static const std::vector<std::string> allowed{"enabled", "keystore", "protect", "default", "command_topics",
+                                                "grants", "identities", "validity_days"};
+  SecuritySpec& s = c.security;
+  s.where = ref(e.key_node, "security");
+  s.enabled = true;
+  bool have_keystore = false;
+  auto protection = [&](const Entry& f, const std::string& key, Protection& out) {
+    std::string v;
+    if (!get_string(f, key, v)) return;
+    if (v == "none") out = Protection::None;
+    else if (v == "sign") out = Protection::Sign;
+    else if (v == "encrypt") out = Protection::Encrypt;
+    else error(at(f), key, "unknown protection `" + v + "`; allowed: none, sign, encrypt");
+  };
+  for (const auto& f : entries(e.value, e.key_node, "security", &allowed)) {
+    const std::string key = "security." + f.key;
+    if (f.key == "enabled") {
+      bool b = true;
+      if (!f.value.IsScalar() || !parse_bool(f.value, b)) error(at(f), key, "expected true or false");
+      else s.enabled = b;
+    } else if (f.key == "keystore") {
+      std::string v;
+      if (get_string(f, key, v)) {
+        s.keystore = resolve(v);
+        have_keystore = true;
+      }
+    } else if (f.key == "default") {
+      protection(f, key, s.default_protection);
+    } else if (f.key == "validity_days") {
+      int64_t v = 0;
+      if (get_int(f, key, 1, 3650, v)) s.validity_days = static_cast<int>(v);
+    } else if (f.key == "command_topics") {
+      s.command_topics.clear();
+      read_topic_list(f, key, s.command_topics);
+    } else if (f.key == "protect") {
+      // protect: { "robot/*": encrypt, "system/*": sign }   (in order; the first match decides)
+      if (!f.value.IsMap()) {
+        error(at(f), key, "expected a map of topic (or pattern) → none | sign | encrypt, got " + kind_of(f.value));
+        continue;
+      }
+      for (const auto& t : entries(f.value, f.key_node, key, nullptr)) {
+        TopicProtection tp;
+        tp.pattern = t.key;
+        tp.where = ref(t.key_node, key + "." + t.key);
+        protection(t, key + "." + t.key, tp.protection);
+        s.protect.push_back(tp);
+      }
+    } else if (f.key == "grants") {
+      for (const auto& g : entries(f.value, f.key_node, key, nullptr)) {
+        grant_nodes_[g.key] = g.key_node;
+        read_grant(g, key + "." + g.key, s.grants[g.key], nullptr);
+      }
+    } else if (f.key == "identities") {
+      for (const auto& g : entries(f.value, f.key_node, key, nullptr)) {
+        ExtraIdentity x;
+        x.name = g.key;
+        x.where = ref(g.key_node, key + "." + g.key);
+        if (!valid_name(g.key)) error(g.key_node, key + "." + g.key, "an identity name is letters, digits, `_`, `-`, `.`");
+        read_grant(g, key + "." + g.key, x.grant, &x.machine);
+        s.identities.push_back(x);
+      }
+    }
+  }
+  if (s.enabled && !have_keystore) {
+    error(e.key_node, "security.keystore", "missing: security needs a keystore folder (`keystore: keys/NAME`)");
+  }
+}
+
+void Loader::check_security(Composition& c, const YAML::Node& root) {
+  (void)root;
+  SecuritySpec& s = c.security;
+  if (!s.enabled) return;
+  for (const auto& [proc, g] : s.grants) {
+    const ProcessSpec* p = c.process(proc);
+    if (!p) {
+      std::string known;
+      for (const auto& x : c.processes) known += (known.empty() ? "" : ", ") + x.name;
+      error(grant_nodes_[proc], "security.grants." + proc, "unknown process `" + proc + "`; processes: " + known);
+    } else if (p->is_command()) {
+      error(grant_nodes_[proc], "security.grants." + proc,
+            "process `" + proc + "` runs a command, not pbd components: it has no pbd identity");
+    }
+  }
+  std::set<std::string> names;
+  for (const auto& p : c.processes) names.insert(p.name);
+  for (const auto& m : c.machines) names.insert("launcher." + m.name);
+  for (const auto& x : s.identities) {
+    if (!names.insert(x.name).second) {
+      error(x.where, "identity `" + x.name + "` has the name of a process or launcher identity (or is given twice)");
+    }
+    if (x.machine.empty()) {
+      error(x.where, "missing `machine`: the machine where the identity's private key is made and used");
+    } else if (!c.machine(x.machine)) {
+      error(grant_nodes_[x.where.key + ".machine"], x.where.key + ".machine", "unknown machine `" + x.machine + "`");
     }
   }
 }
@@ -1264,7 +1401,7 @@ Composition Loader::run(const std::string& raw_text) {
     error(root, "", "a composition is a map with keys name, dds, plugins, machines, processes; got " + kind_of(root));
     return c;
   }
-  static const std::vector<std::string> allowed{"name", "dds", "plugins", "machines", "processes"};
+  static const std::vector<std::string> allowed{"name", "dds", "security", "plugins", "machines", "processes"};
   const auto top = entries(root, root, "", &allowed);
   std::map<std::string, YAML::Node> later;
   const Entry* processes = nullptr;
@@ -1328,6 +1465,10 @@ Composition Loader::run(const std::string& raw_text) {
   }
   check_dependencies(c);
   check_topics(c, port_refs);
+  for (const auto& e : top) {
+    if (e.key == "security") read_security(e, c);
+  }
+  check_security(c, root);
   return c;
 }
 

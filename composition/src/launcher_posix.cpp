@@ -292,7 +292,9 @@ public:
   /// `publish`: an `ends_launch` process runs here (a writer); `listen`: one runs on another machine (a reader).
   LaunchLink(const Composition& c, const std::string& machine, bool publish, bool listen, int wake_fd)
       : composition_(c.name), machine_(machine), wake_fd_(wake_fd) {
-    participant_ = create_participant(c, machine, "pbd-launch");
+    Composition me = c;
+    me.security.identity = "launcher." + machine;   // DDS-Security: this machine's launcher (security.hpp)
+    participant_ = create_participant(me, machine, "pbd-launch");
     dds::TypeSupport type(new pbd::msg::LaunchEndPubSubType());
     type.register_type(participant_);
     topic_ = participant_->create_topic("system/launch", type.get_type_name(), dds::TOPIC_QOS_DEFAULT);

@@ -653,6 +653,7 @@ ProcessHost::ProcessHost(const Composition& composition, const std::string& proc
     while (&d.composition.processes[static_cast<size_t>(index)] != d.proc) {
       ++index;
     }
+    d.composition.security.identity = d.proc->name;   // DDS-Security: this process's identity (security.hpp)
     d.participant = create_participant(d.composition, d.machine, "pbd/" + d.composition.name + "/" + d.proc->name,
                                        false, d.composition.dds.discovery == DiscoveryMode::Unicast ? index : -1);
     d.publisher = d.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr, dds::StatusMask::none());

@@ -1,5 +1,6 @@
 // pbd runtime — joining a composition's DDS domain: XML profiles, discovery mode, locators.
 #include <pbd/runtime.hpp>
+#include <pbd/security.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -99,6 +100,15 @@ dds::DomainParticipantQos make_participant_qos(const Composition& composition, c
     qos.properties().properties().emplace_back("pbd.host", host, true);
     qos.properties().properties().emplace_back("pbd.pid", std::to_string(::getpid()), true);
     qos.properties().properties().emplace_back("pbd.machine", machine, true);
+  }
+  // DDS-Security (composition `security:`): this program's identity, its files checked first (Fast DDS
+  // would only log why it refuses them). Without an identity (a CLI tool not given one) the participant
+  // joins without security: it sees nothing protected (the caller says why).
+  if (composition.security.enabled && !composition.security.identity.empty()) {
+    security::require(composition, composition.security.identity);
+    for (const auto& [name, value] : security::properties(composition, composition.security.identity)) {
+      qos.properties().properties().emplace_back(name, value);
+    }
   }
   auto& builtin = qos.wire_protocol().builtin;
   auto& disc = builtin.discovery_config;

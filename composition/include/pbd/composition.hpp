@@ -143,10 +143,66 @@ struct ProcessSpec {
   bool is_command() const { return !command.empty(); }
 };
 
+/// How a topic is protected by DDS-Security (`security.protect`): access control plus signing or encryption.
+enum class Protection {
+  None,      ///< no access control, no crypto: any authenticated participant may read and write
+  Sign,      ///< access control; samples and their discovery data signed (AES-GMAC), readable on the wire
+  Encrypt    ///< access control; samples and their discovery data encrypted (AES-GCM)
+};
+const char* to_string(Protection p);   ///< "none", "sign", "encrypt"
+
+/// One `security.protect` entry: topics matching `pattern` (fnmatch: `*`, `?`, `[...]`) get `protection`.
+/// The first matching entry decides; a topic no entry matches gets SecuritySpec::default_protection.
+struct TopicProtection {
+  std::string pattern;                  ///< effective topic name or pattern: "robot/*"
+  Protection protection = Protection::Encrypt;
+  SourceRef where;
+};
+
+/// Topics an identity may write and read beyond its components' declared ports (`security.grants` for a
+/// process, `security.identities` for a tool): effective topic names or patterns. A pattern never grants a
+/// command topic (SecuritySpec::command_topics) for writing; only the topic's exact name does.
+struct TopicGrant {
+  std::vector<std::string> writes;
+  std::vector<std::string> reads;
+  SourceRef where;
+};
+
+/// An identity that is not a process (`security.identities`): an operator's CLI tools, a recorder
+/// started by hand. Its private key is made on `machine`.
+struct ExtraIdentity {
+  std::string name;                     ///< [A-Za-z0-9_.-]+, unique among identities
+  std::string machine;                  ///< a key of `machines:`
+  TopicGrant grant;                     ///< what it may write and read
+  SourceRef where;
+};
+
+/// `security:` (off by default): DDS-Security (PKI-DH authentication, signed governance and permissions,
+/// AES-GCM-GMAC crypto) for every participant of the composition. docs/security.md has the whole story.
+struct SecuritySpec {
+  bool enabled = false;                 ///< `security:` given and `enabled` not false
+  std::string keystore;                 ///< the keystore folder (resolved against the file's folder)
+  std::vector<TopicProtection> protect; ///< per topic or pattern, first match wins
+  Protection default_protection = Protection::Sign;   ///< topics no `protect` entry matches
+  /// Topics a pattern never grants for writing (a player or relay with `writes: ["*"]` cannot command the
+  /// arm); default: the player's command topics (robot/cmd_*, robot/control, executor/control, sim/hand,
+  /// perturbation/events, also under a namespace).
+  std::vector<std::string> command_topics{"robot/cmd_*", "robot/control", "executor/control", "sim/hand",
+                                          "perturbation/events"};
+  std::map<std::string, TopicGrant> grants;     ///< process name → topics beyond its components' ports
+  std::vector<ExtraIdentity> identities;        ///< identities of tools and hand-started programs
+  int validity_days = 365;              ///< certificates and permissions signed by `pbd keys sign` [days]
+  SourceRef where;                      ///< where `security:` was written
+  /// Who this program is (not from YAML): the process host sets its process name, the launcher
+  /// "launcher.MACHINE", a CLI tool its --identity (or $PBD_IDENTITY). Empty: no identity.
+  std::string identity;
+};
+
 struct Composition {
   std::string name;                     ///< `name:` (default: the file's stem)
   std::string file;                     ///< the file it was loaded from
   DdsSpec dds;                          ///< domain, discovery, QoS
+  SecuritySpec security;                ///< DDS-Security (off by default)
   std::vector<std::string> plugins;     ///< resolved plugin paths (relative to the file's folder)
   std::vector<MachineSpec> machines;    ///< in file order; implicit `localhost` (127.0.0.1) when absent
   std::vector<ProcessSpec> processes;   ///< in file order (= start order)

@@ -52,17 +52,23 @@ inline std::optional<Composition> load(const std::string& file, std::ostream& er
 }  // namespace pbd::cli::fw
 
 #include <pbd/inspect.hpp>
+#include <pbd/security.hpp>
 
 namespace pbd::cli::fw {
 
 /// Parses the shared `--domain N | --composition FILE [--machine M]` options of the inspection commands
 /// (consumes them from args; the rest is returned in `rest`). Returns false after printing a usage error.
 inline bool target_options(const Command& c, const Args& args, inspect::Target& target, Args& rest, int& rc) {
-  std::string file, machine;
+  std::string file, machine, identity;
+  if (const char* env = std::getenv("PBD_IDENTITY")) identity = env;
   int domain = -1;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    if (a == "--domain" || a == "--composition" || a == "--machine") {
+    if (a == "--identity") {
+      auto v = value(c, args, i, rc);
+      if (!v) return false;
+      identity = *v;
+    } else if (a == "--domain" || a == "--composition" || a == "--machine") {
       auto v = value(c, args, i, rc);
       if (!v) return false;
       if (a == "--domain") {
@@ -96,6 +102,19 @@ inline bool target_options(const Command& c, const Args& args, inspect::Target& 
       return false;
     }
     target.machine = machine.empty() && !comp->machines.empty() ? comp->machines.front().name : machine;
+    // DDS-Security: the tool's identity (--identity or $PBD_IDENTITY); without one it joins without
+    // security and sees nothing protected: say so.
+    if (comp->security.enabled) {
+      if (identity.empty()) {
+        std::string known;
+        for (const auto& id : security::plan(*comp)) known += (known.empty() ? "" : ", ") + id.name;
+        std::cerr << "pbd " << c.name << ": composition `" << comp->name << "` has DDS-Security on (" << file
+                  << ") and this tool has no identity (--identity NAME or PBD_IDENTITY; identities: " << known
+                  << "): it joins without one, and the lab's participants refuse it: no protected topic is seen\n";
+      } else {
+        target.composition.security.identity = identity;
+      }
+    }
   } else {
     target = inspect::domain_target(domain < 0 ? 0 : domain);
   }
