@@ -103,7 +103,10 @@ void topic_rule(std::ostringstream& o, const std::string& expr, Protection p) {
     << "          <enable_read_access_control>" << (ac ? "true" : "false") << "</enable_read_access_control>\n"
     << "          <enable_write_access_control>" << (ac ? "true" : "false") << "</enable_write_access_control>\n"
     << "          <metadata_protection_kind>" << kind_xml(p) << "</metadata_protection_kind>\n"
-    << "          <data_protection_kind>" << kind_xml(p) << "</data_protection_kind>\n"
+    // `sign`: the whole submessage (payload included) carries an AES-GMAC tag (metadata protection); the
+    // payload itself is not transformed again (Fast DDS 2.9 fails to decode SIGN payload protection:
+    // "Error decoding encoded payload"). `encrypt`: payload and submessage both AES-GCM.
+    << "          <data_protection_kind>" << (p == Protection::Sign ? "NONE" : kind_xml(p)) << "</data_protection_kind>\n"
     << "        </topic_rule>\n";
 }
 
@@ -265,7 +268,7 @@ Paths paths(const Composition& c) {
 std::vector<std::pair<std::string, std::string>> properties(const Composition& c, const std::string& identity) {
   if (!c.security.enabled) return {};
   const Paths p = paths(c);
-  auto uri = [](const std::string& f) { return "file:" + fs::absolute(f).lexically_normal().string(); };
+  auto uri = [](const std::string& f) { return "file://" + fs::absolute(f).lexically_normal().string(); };
   return {
       {"dds.sec.auth.plugin", "builtin.PKI-DH"},
       {"dds.sec.auth.builtin.PKI-DH.identity_ca", uri(p.ca_cert)},

@@ -18,6 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -273,7 +274,10 @@ std::string smime_verify(const std::string& ca_cert, const std::string& smime_fi
   if (PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
     fail(smime_file, "its signature does not verify with the lab CA " + ca_cert + " (signed by another CA, or altered)");
   }
-  return bio_text(out.get());
+  // S/MIME text is signed in canonical form (CRLF line ends): back to the document's LF.
+  std::string text = bio_text(out.get());
+  text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
+  return text;
 }
 
 CertInfo read_cert(const std::string& cert_file, const std::string& ca_cert) {

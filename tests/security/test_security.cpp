@@ -6,7 +6,7 @@
 #include <pbd/security.hpp>
 
 #include "../composition/test_registry.hpp"
-#include "RobotPubSubTypes.h"
+#include "pbd/msg/RobotPubSubTypes.h"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -234,6 +234,7 @@ struct Peer {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     writer = topic ? pub->create_datawriter(topic, q) : nullptr;
     return writer != nullptr;
   }
@@ -242,6 +243,7 @@ struct Peer {
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     q.expects_inline_qos(true);
     reader = topic ? sub->create_datareader(topic, q) : nullptr;
     return reader != nullptr;
@@ -401,7 +403,7 @@ TEST(SecurityDds, NoIdentityNoCertificateFromAnotherCaReadsNothingEncrypted) {
   ASSERT_TRUE(other.make_reader());
   Peer bridge(lab.c, "control", "robot/cmd_twist");
   ASSERT_TRUE(bridge.make_reader());
-  ASSERT_TRUE(wait_for([&] { return commander.matched() == 1; }, 10.0));
+  ASSERT_TRUE(wait_for([&] { return commander.matched() == 1 && bridge.matched() == 1; }, 10.0));
   for (int i = 0; i < 5; ++i) commander.write("secret-command");
   EXPECT_EQ(bridge.take_marked("secret-command", 1.0), 5);
   EXPECT_EQ(plain.take_marked("secret-command", 0.1), 0);
@@ -424,7 +426,7 @@ TEST(SecurityDds, ACapturedPacketOfAnEncryptedTopicHoldsNoPlainSample) {
       ASSERT_TRUE(bridge.make_reader());
       Peer commander(lab.c, "commander", "robot/cmd_twist");
       ASSERT_TRUE(commander.make_writer());
-      ASSERT_TRUE(wait_for([&] { return commander.matched() == 1; }, 10.0));
+      ASSERT_TRUE(wait_for([&] { return commander.matched() == 1 && bridge.matched() == 1; }, 10.0));
       for (int i = 0; i < 5; ++i) commander.write(marker);
       EXPECT_EQ(bridge.take_marked(marker, 1.0), 5);
     }
