@@ -8,3 +8,26 @@ pbd_add_gtest(security_tests
   LIBS pbd::runtime
   LABELS security
   PROPERTIES TIMEOUT 60)
+
+# Over two network namespaces through the real `pbd` (pbd keys, pbd launch, pbd echo): root only, `netns` lock.
+if(TARGET pbd)
+  add_executable(security_netns_tests
+    test_security_netns.cpp
+    ${PROJECT_SOURCE_DIR}/tests/integration/support/harness.cpp
+    ${PROJECT_SOURCE_DIR}/tests/integration/support/composition_run.cpp)
+  target_include_directories(security_netns_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration/support)
+  target_link_libraries(security_netns_tests PRIVATE pbd::examples_data GTest::gtest GTest::gtest_main yaml-cpp
+                        Threads::Threads pbd::warnings)
+  target_compile_definitions(security_netns_tests PRIVATE
+    PBD_ITEST_PBD_CLI="$<TARGET_FILE:pbd>"
+    PBD_ITEST_BUILD_DIR="${CMAKE_BINARY_DIR}"
+    PBD_ITEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
+    PBD_ITEST_CMAKE="${CMAKE_COMMAND}"
+    PBD_ITEST_CXX="${CMAKE_CXX_COMPILER}"
+    PBD_ITEST_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+    PBD_ITEST_TEST_PLUGIN="")
+  add_dependencies(security_netns_tests pbd)
+  gtest_discover_tests(security_netns_tests
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS security RESOURCE_LOCK netns TIMEOUT 120)
+endif()

@@ -43,7 +43,7 @@ const Command reg{
     "calibrate", "camera calibration: the Kinect's camera-to-base transform from a marker ball on the arm",
     "  pbd calibrate camera --from DIR [--write FILE [--component NAME]] [options]\n"
     "      DIR: a fakenect dump (INDEX.txt, d-*.pgm) + poses.csv (6 joint positions [rad] per frame, in order)\n"
-    "  pbd calibrate camera --live [--domain N | --composition FILE [--machine M]] [--save DIR]\n"
+    "  pbd calibrate camera --live [--domain N | --composition FILE [--machine M] [--identity ID]] [--save DIR]\n"
     "                       [--write FILE [--component NAME]] [options]\n"
     "      kinect/depth + robot/state: move the arm in freedrive to a pose where the camera sees the ball, hold it\n"
     "      still and press Enter; `q` + Enter solves. Nothing is commanded. --save DIR keeps the frames + poses.\n"

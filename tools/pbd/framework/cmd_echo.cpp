@@ -18,7 +18,7 @@ void on_stop(int) { g_stop = true; }
 
 int run(const pbd::cli::Args& args);
 const pbd::cli::Command cmd{"echo", "print the samples of a topic as readable text (any type of the IDL contract)",
-                            "  pbd echo TOPIC [--count N] [--wait S] [--hex] [--domain N | --composition FILE [--machine M]]\n"
+                            "  pbd echo TOPIC [--count N] [--wait S] [--hex] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
                             "    --count N  stop after N samples (default: until Ctrl-C)\n"
                             "    --wait S   fail when no writer / no sample comes for S seconds (default: wait forever)\n"
                             "    --hex      also print the raw CDR bytes",

@@ -336,7 +336,7 @@ int run_run(const pbd::cli::Args& args);
 int run_teach(const pbd::cli::Args& args);
 const pbd::cli::Command run_cmd{
     "run", "start / stop the DS policy executor, or set its speed factor (executor/control)",
-    "  pbd run start|stop|speed F [--robot ID] [--wait S] [--domain N | --composition FILE [--machine M]]\n"
+    "  pbd run start|stop|speed F [--robot ID] [--wait S] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
     "    start     explicit start: the executor checks, then runs the model to the target\n"
     "    stop      zero command; stays stopped until started\n"
     "    speed F   speed factor F (0.01..2), also while running\n"
@@ -345,8 +345,8 @@ const pbd::cli::Command run_cmd{
 const pbd::cli::Command teach_cmd{
     "teach", "control the demo recorder (recorder/control): start / stop / discard / save a demonstration",
     "  pbd teach start|stop|discard|save [--dataset D] [--index N] [--robot ID] [--wait S]\n"
-    "            [--domain N | --composition FILE [--machine M]]\n"
-    "  pbd teach [--dataset D] [--robot ID] [--domain N | --composition FILE [--machine M]]\n"
+    "            [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
+    "  pbd teach [--dataset D] [--robot ID] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
     "    interactive (stdin a terminal): r / space start or stop, s save, d discard, h help, q quit; a live line of\n"
     "    the recorder, the robot's state stream and the demonstrations on demos/raw\n"
     "    (hands-free takes: the recorder's `segmentation: teach_button | motion`)",

@@ -22,7 +22,7 @@ void on_snapshot(int) { ++g_snapshots; }
 int run(const pbd::cli::Args& args);
 const pbd::cli::Command cmd{
     "record", "record topics of a DDS domain to an MCAP file (all topics when none is named)",
-    "  pbd record -o FILE [TOPIC...] [options] [--domain N | --composition FILE [--machine M]]\n"
+    "  pbd record -o FILE [TOPIC...] [options] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
     "    -o FILE                 output file (.mcap); with splits/snapshots FILE_000.mcap, FILE_001.mcap, ...\n"
     "    TOPIC...                record these topics (default: every topic discovered)\n"
     "    --regex RE              also record topics whose whole name matches RE (repeatable)\n"

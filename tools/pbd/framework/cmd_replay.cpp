@@ -24,7 +24,7 @@ void on_stop(int) { g_stop = true; }
 int run(const pbd::cli::Args& args);
 const pbd::cli::Command cmd{
     "replay", "replay a recording (MCAP) onto the domain, with the replay clock for `clock: topic` processes",
-    "  pbd replay FILE [options] [--domain N | --composition FILE [--machine M]]\n"
+    "  pbd replay FILE [options] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
     "    --rate F             speed factor (default 1; 2 = twice as fast)\n"
     "    --loop               start over after the end (a clock follower's time goes back to the start once)\n"
     "    --start S            skip the first S seconds of the recording\n"

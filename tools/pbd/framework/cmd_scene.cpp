@@ -20,7 +20,7 @@ int run_scene(const pbd::cli::Args& args);
 const pbd::cli::Command reg{
     "scene", "synthetic Kinect scenes: write a fakenect dump, or publish frames on kinect/depth",
     "  pbd scene FILE -o DIR [--duration S]                  render FILE's scene into a fakenect dump folder DIR\n"
-    "  pbd scene FILE --publish [--duration S] [--domain N | --composition FILE [--machine M]]\n"
+    "  pbd scene FILE --publish [--duration S] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
     "                                                        publish the frames on kinect/depth at the file's rate\n"
     "  pbd scene FILE --camera-pose                          print the camera-to-base pose (safety_monitor camera_pose)\n"
     "FILE: seed, rate_hz, duration_s, camera_id, room, boxes, camera (eye + target or pose), intrinsics, sensor,\n"

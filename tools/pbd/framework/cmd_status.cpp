@@ -6,7 +6,7 @@ namespace {
 
 int run(const pbd::cli::Args& args);
 const pbd::cli::Command cmd{"status", "show every component's heartbeat: machine, process, pid, state, reason, age",
-                            "  pbd status [--domain N | --composition FILE [--machine M]] [--wait S]\n"
+                            "  pbd status [--domain N | --composition FILE [--machine M] [--identity ID]] [--wait S]\n"
                             "    --wait S   listen this long (default 2 s)",
                             &run};
 

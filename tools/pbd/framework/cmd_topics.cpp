@@ -7,7 +7,7 @@ namespace {
 
 int run(const pbd::cli::Args& args);
 const pbd::cli::Command cmd{"topics", "list the topics on a DDS domain with types and writer/reader counts",
-                            "  pbd topics [--domain N | --composition FILE [--machine M]] [--wait S]\n"
+                            "  pbd topics [--domain N | --composition FILE [--machine M] [--identity ID]] [--wait S]\n"
                             "    --wait S   listen to discovery this long (default 2 s)",
                             &run};
 

@@ -128,7 +128,7 @@ std::string model_line(const pbd::msg::DsModel& m) {
 namespace pbd::cli::fw {
 
 const char* const train_watch_usage =
-    "  pbd train --watch [REQUEST_ID] [--wait S] [--domain N | --composition FILE [--machine M]]\n"
+    "  pbd train --watch [REQUEST_ID] [--wait S] [--domain N | --composition FILE [--machine M] [--identity ID]]\n"
     "    live view of a trainer over DDS: trainer/progress (phase, K, iteration, cost, constraint violation, elapsed),\n"
     "    the request (trainer/request) and the model it publishes (models/ds); ends when the request is done and its\n"
     "    model is published (exit 0), failed or cancelled (1), on Ctrl-C (130). No REQUEST_ID: the first request that\n"
