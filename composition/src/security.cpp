@@ -159,6 +159,10 @@ std::vector<IdentityPlan> plan(const Composition& c, const Registry* registry) {
     id.publish.push_back(status_topic());
     id.publish.push_back(legacy_status_topic());
     id.subscribe.push_back("system/*");
+    if (p.clock.kind == ClockKind::Topic) {   // a follower reads the clock and acknowledges each tick
+      id.subscribe.push_back(p.clock.topic);
+      id.publish.push_back(p.clock.topic + "_ack");
+    }
     if (auto g = c.security.grants.find(p.name); g != c.security.grants.end()) add_grant(c, g->second, id);
     out.push_back(std::move(id));
   }

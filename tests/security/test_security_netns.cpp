@@ -10,6 +10,8 @@
 
 #include <sys/stat.h>
 
+#include <cstdio>
+
 using namespace pbd::itest;
 using namespace std::chrono_literals;
 
@@ -71,6 +73,14 @@ TEST(NetnsSecurity, TheSecureCompositionRunsAcrossTwoMachinesAndOnlyAnIdentityRe
   EXPECT_EQ(run({pbd, "keys", "check", file}, 30000ms, bad_log), 1);
   EXPECT_NE(read_file(bad_log).find(keys + ": the keystore is readable by every user"), std::string::npos) << read_file(bad_log);
   ::chmod(keys.c_str(), 0700);
+
+  // A missing certificate: `pbd launch` starts nothing and names the file.
+  const std::string cert = keys + "/identities/producer/cert.pem";
+  ASSERT_EQ(::rename(cert.c_str(), (cert + ".away").c_str()), 0);
+  const std::string refused_log = dir / "launch-refused.log";
+  EXPECT_EQ(run({pbd, "launch", file, "--machine", "alpha"}, 30000ms, refused_log), 1);
+  EXPECT_NE(read_file(refused_log).find(cert + ": missing"), std::string::npos) << read_file(refused_log);
+  ASSERT_EQ(::rename((cert + ".away").c_str(), cert.c_str()), 0);
 
   Child alpha = launch(file, "alpha", dir / "alpha.log", net.ns_a());
   Child beta = launch(file, "beta", dir / "beta.log", net.ns_b());

@@ -9,7 +9,7 @@ if(NOT TARGET pbd::runtime OR NOT TARGET pbd::idl)
   return()
 endif()
 
-add_executable(pbd_bench_rt main.cpp common.cpp bare.cpp components.cpp runtime_side.cpp)
+add_executable(pbd_bench_rt main.cpp common.cpp bare.cpp components.cpp runtime_side.cpp security_side.cpp)
 target_link_libraries(pbd_bench_rt PRIVATE pbd::runtime pbd::idl fastrtps fastcdr Threads::Threads pbd::warnings)
 
 # pbd_bench_loop: a fixed-rate loop of the runtime (ctx().loop) against a bare clock_nanosleep loop in the

@@ -45,6 +45,15 @@ void fill_state(msg::RobotState& s, uint64_t seq, int64_t stamp_ns);
 void answer(const msg::RobotState& s, msg::TwistCommand& c);
 int64_t wall_ns();
 
+// --- DDS-Security rows (security_side.cpp) -------------------------------------------------------------
+/// The runtime side's composition text (with `security:` when $PBD_BENCH_SECURITY / $PBD_BENCH_KEYSTORE are set).
+std::string bench_composition_yaml(int domain, bool together);
+/// Makes a keystore in `dir` for both runtime compositions of `domain` with the current environment's mode.
+void make_bench_keys(int domain, const std::string& dir);
+/// Discovery time [ms] of two participants of the two-process composition (identities robot and controller),
+/// a writer and a reader of robot/cmd_twist: from creating both to both matched; `runs` times.
+std::vector<double> discovery_ms(int domain, int runs);
+
 inline constexpr const char* kStateTopic = "robot/state";
 inline constexpr const char* kCommandTopic = "robot/cmd_twist";
 

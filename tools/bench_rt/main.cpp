@@ -2,7 +2,7 @@
 // in one process, in two processes, and across two network namespaces (root only). Prints a Markdown
 // table with the runtime/bare ratio per scenario. See tools/bench_rt/README.md.
 //
-//   pbd_bench_rt [--samples N] [--warmup N] [--scenarios same,procs,netns] [--domain-base D]
+//   pbd_bench_rt [--samples N] [--warmup N] [--scenarios same,procs,netns,security] [--domain-base D]
 //   (internal) pbd_bench_rt --child ping|respond --impl bare|runtime --domain D [--samples N --warmup N]
 #include "bench.hpp"
 
@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -227,8 +228,8 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
     if (k == "-h" || k == "--help") {
-      std::cout << "usage: pbd_bench_rt [--samples N(10000)] [--warmup N(1000)] [--scenarios same,procs,netns] "
-                   "[--domain-base D(220)]\n";
+      std::cout << "usage: pbd_bench_rt [--samples N(10000)] [--warmup N(1000)] [--scenarios same,procs,netns,security] "
+                   "[--domain-base D(220)] [--security-domain D(166)]\n";
       return 0;
     }
     if (i + 1 >= argc) {
@@ -249,7 +250,7 @@ int main(int argc, char** argv) {
   if (a.count("--child")) return run_child(a, o);
 
   const int base = a.count("--domain-base") ? std::stoi(a["--domain-base"]) : 220;
-  const std::string scen = a.count("--scenarios") ? a["--scenarios"] : "same,procs,netns";
+  const std::string scen = a.count("--scenarios") ? a["--scenarios"] : "same,procs,netns,security";
   char tmpl[] = "/tmp/pbd_bench_rt-XXXXXX";
   const std::string tmp = mkdtemp(tmpl) ? tmpl : "/tmp";
   sh("fastdds shm clean");
@@ -297,6 +298,43 @@ int main(int argc, char** argv) {
       }
     }
   }
+  // DDS-Security rows: the two-process runtime (inline delivery) with security off, sign and encrypt, and the
+  // discovery time of two participants, in the same run. Domains 166..168 (issue 14's range).
+  struct SecRow {
+    std::string mode;
+    Stats st;
+    std::vector<double> disc;
+    std::string error;
+  };
+  std::vector<SecRow> sec_rows;
+  if (scen.find("security") != std::string::npos) {
+    int d = a.count("--security-domain") ? std::stoi(a["--security-domain"]) : 166;
+    for (const std::string mode : {"off", "sign", "encrypt"}) {
+      SecRow r{mode, {}, {}, ""};
+      PingOptions oi = o;
+      oi.domain = d++;
+      const std::string keys = tmp + "/keys-" + std::to_string(oi.domain);
+      std::cerr << "running two processes / inline, security " << mode << " (domain " << oi.domain << ") ..." << std::endl;
+      try {
+        if (mode == "off") {
+          unsetenv("PBD_BENCH_SECURITY");
+          unsetenv("PBD_BENCH_KEYSTORE");
+        } else {
+          setenv("PBD_BENCH_SECURITY", mode.c_str(), 1);
+          setenv("PBD_BENCH_KEYSTORE", keys.c_str(), 1);
+          make_bench_keys(oi.domain, keys);
+        }
+        r.st = two_processes("inline", oi, tmp);
+        r.disc = discovery_ms(oi.domain, 7);
+      } catch (const std::exception& e) {
+        r.error = e.what();
+      }
+      if (!r.st.ok) std::cerr << "  failed: " << r.st.error << " " << r.error << "\n";
+      sec_rows.push_back(r);
+    }
+    unsetenv("PBD_BENCH_SECURITY");
+    unsetenv("PBD_BENCH_KEYSTORE");
+  }
   sh("rm -rf " + tmp);
 
   std::cout << "\nstate→command round trip, RobotState → TwistCommand, best-effort keep-last 1, " << o.samples
@@ -320,6 +358,24 @@ int main(int argc, char** argv) {
               << cell(r.rt, &Stats::worst_us) << " | " << ratio(r.inl, r.bare, &Stats::median_us) << " | "
               << ratio(r.inl, r.bare, &Stats::p99_us) << " | " << ratio(r.rt, r.bare, &Stats::median_us) << " | "
               << r.bare.lost << "/" << r.inl.lost << "/" << r.rt.lost << " |\n";
+  }
+  if (!sec_rows.empty()) {
+    std::cout << "\nDDS-Security (composition `security:`, robot/* and every other topic protected as the row says): two "
+                 "processes, runtime inline; round trip µs; discovery ms from creating two participants to a matched "
+                 "writer and reader (7 runs)\n\n";
+    std::cout << "| security | median | p99 | worst | median/off | lost | discovery median | discovery worst |\n";
+    std::cout << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    const Stats& off = sec_rows.front().st;
+    for (auto& r : sec_rows) {
+      std::vector<double> d = r.disc;
+      std::sort(d.begin(), d.end());
+      const bool disc_ok = !d.empty() && d.front() >= 0;
+      all_ok = all_ok && r.st.ok && disc_ok;
+      std::cout << "| " << r.mode << " | " << cell(r.st, &Stats::median_us) << " | " << cell(r.st, &Stats::p99_us) << " | "
+                << cell(r.st, &Stats::worst_us) << " | " << ratio(r.st, off, &Stats::median_us) << " | " << r.st.lost << " | "
+                << (disc_ok ? fmt(d[d.size() / 2]) : "—") << " | " << (disc_ok ? fmt(d.back()) : "—") << " |\n";
+      if (!r.st.ok) std::cout << "\nsecurity " << r.mode << " failed: " << r.st.error << " " << r.error << "\n";
+    }
   }
   for (const auto& r : rows) {
     if (!r.bare.ok && r.note.empty()) std::cout << "\n" << r.name << " bare failed: " << r.bare.error << "\n";

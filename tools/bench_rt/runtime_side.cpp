@@ -6,10 +6,13 @@
 #include <pbd/composition_loader.hpp>
 #include <pbd/runtime.hpp>
 
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
 namespace pbd::bench {
+std::string security_yaml();
+
 namespace {
 
 /// `together`: one process `both` with both components; otherwise processes `robot` and `controller`.
@@ -21,7 +24,8 @@ std::string composition_yaml(int domain, const PingOptions& o, bool together) {
   const std::string controller = "      - { type: bench_controller" + suffix + ", name: controller }\n";
   std::string y = "name: bench_rt\n"
                   "dds: { domain: " + std::to_string(domain) + ", discovery: multicast, lease_announcement_s: 0.5 }\n"
-                  "machines:\n  local: { address: 127.0.0.1 }\n"
+                  "machines:\n  local: { address: 127.0.0.1 }\n" +
+                  security_yaml() +
                   "processes:\n";
   if (together) {
     y += "  - name: both\n    machine: local\n    restart: never\n    components:\n" + robot + controller;
@@ -31,6 +35,24 @@ std::string composition_yaml(int domain, const PingOptions& o, bool together) {
   }
   return y;
 }
+
+}  // namespace
+
+/// DDS-Security rows (security_side.cpp): $PBD_BENCH_SECURITY = sign | encrypt and $PBD_BENCH_KEYSTORE
+/// (made by the parent for this domain) add `security:` to the composition; unset: none.
+std::string security_yaml() {
+  const char* mode = std::getenv("PBD_BENCH_SECURITY");
+  const char* keys = std::getenv("PBD_BENCH_KEYSTORE");
+  if (!mode || !*mode || !keys || !*keys) return "";
+  return std::string("security: { keystore: \"") + keys + "\", protect: { \"robot/*\": " + mode + " }, default: " + mode + " }\n";
+}
+
+std::string bench_composition_yaml(int domain, bool together) {
+  PingOptions o;
+  return composition_yaml(domain, o, together);
+}
+
+namespace {
 
 HostOptions quiet() {
   HostOptions h;

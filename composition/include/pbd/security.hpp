@@ -29,7 +29,9 @@ struct IdentityPlan {
 };
 
 /// Every identity of the composition with its topics: each component process (its components' ports after
-/// remapping + system/heartbeat + system/status, reading system/*, plus `security.grants.PROCESS`); each
+/// remapping + system/heartbeat + system/status, reading system/*; under `clock: topic` reading the clock
+/// topic and writing its `_ack`; plus `security.grants.PROCESS`: a clock source such as ursim or the
+/// player is granted its clock topic there, e.g. `writes: [system/clock]`); each
 /// machine's launcher (writes system/launch, reads system/*); each `security.identities` entry. Command
 /// processes (`command:`) get none. Types are looked up in `registry` (nullptr: the global one).
 std::vector<IdentityPlan> plan(const Composition& c, const Registry* registry = nullptr);

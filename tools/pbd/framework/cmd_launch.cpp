@@ -2,6 +2,8 @@
 // pbd container — one process of a composition, in this process (what `pbd launch` execs per process).
 #include "common.hpp"
 
+#include <pbd/security.hpp>
+
 #include <pbd/launcher.hpp>
 #include <pbd/runtime.hpp>
 
@@ -56,6 +58,17 @@ int run_launch(const pbd::cli::Args& args) {
   }
   auto c = pbd::cli::fw::load(o.file);
   if (!c) return 1;
+  // DDS-Security: every identity of this machine (its processes, its launcher) checked before anything
+  // starts, each problem naming its file (docs/security.md).
+  if (c->security.enabled) {
+    const auto problems = pbd::security::check(*c, "", o.machine);
+    for (const auto& p : problems) std::cerr << p.str() << "\n";
+    if (!problems.empty()) {
+      std::cerr << "pbd launch: " << problems.size() << " DDS-Security problem" << (problems.size() == 1 ? "" : "s")
+                << " in keystore " << c->security.keystore << " (`pbd keys check " << o.file << "`): nothing started\n";
+      return 1;
+    }
+  }
   try {
     return pbd::launch::run_launch(*c, o, std::cout);
   } catch (const pbd::ConfigError& e) {

@@ -2,6 +2,7 @@
 #include "common.hpp"
 
 #include <pbd/inspect.hpp>
+#include <pbd/security.hpp>
 
 namespace {
 
@@ -23,6 +24,16 @@ int run(const pbd::cli::Args& args) {
   auto c = pbd::cli::fw::load(file);
   if (!c) return 1;
   std::cout << pbd::inspect::composition_summary(*c);
+  if (c->security.enabled) {   // the keystore as well: missing/expired certificates, mismatching permissions, modes
+    const auto problems = pbd::security::check(*c, "", "");
+    for (const auto& p : problems) std::cerr << p.str() << "\n";
+    if (!problems.empty()) {
+      std::cerr << problems.size() << " DDS-Security problem" << (problems.size() == 1 ? "" : "s") << " in keystore "
+                << c->security.keystore << "\n";
+      return 1;
+    }
+    std::cout << "security: keystore " << c->security.keystore << " OK\n";
+  }
   return 0;
 }
 
