@@ -1398,7 +1398,7 @@ Composition Loader::run(const std::string& raw_text) {
     return c;
   }
   if (!root.IsMap()) {
-    error(root, "", "a composition is a map with keys name, dds, plugins, machines, processes; got " + kind_of(root));
+    error(root, "", "a composition is a map with keys name, dds, security, plugins, machines, processes; got " + kind_of(root));
     return c;
   }
   static const std::vector<std::string> allowed{"name", "dds", "security", "plugins", "machines", "processes"};
