@@ -12,7 +12,7 @@ add_test(NAME view_npm_install
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/npm_install.sh ${CMAKE_CURRENT_SOURCE_DIR}/node ${_pbd_view_node_dir})
 set_tests_properties(view_npm_install PROPERTIES FIXTURES_SETUP view_npm LABELS view TIMEOUT 320)
 pbd_add_gtest(view_server_tests SOURCES test_view_server.cpp
-              LIBS pbd::view pbd::examples_data pbd::idl nlohmann_json::nlohmann_json LABELS view
+              LIBS pbd::view pbd::examples_data pbd::idl pbd::lab_msgs pbd::ur_kinematics nlohmann_json::nlohmann_json LABELS view
               PROPERTIES FIXTURES_REQUIRED view_npm TIMEOUT 120)
 add_dependencies(view_server_tests pbd)
 target_compile_definitions(view_server_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>" PBD_VIEW_NODE_DIR="${_pbd_view_node_dir}")

@@ -235,7 +235,7 @@ TEST(ViewCore, AClientThatReadsNothingAtAllIsMarkedForClosing) {
   EXPECT_FALSE(core.should_close(1));
   for (int i = 0; i < 3; ++i) core.on_text(1, "bad", 0);
   EXPECT_TRUE(core.should_close(1));
-  EXPECT_EQ(core.client_stats(1).queued, 5u);   // bounded
+  EXPECT_EQ(core.client_stats(1).queued, 0u);   // no message data; the control queue is bounded
 }
 
 TEST(ViewCore, LatchedChannelGivesALateSubscriberTheLastMessage) {

@@ -78,7 +78,7 @@ void ServerCore::text(Client& c, std::string bytes) {
   f.bytes = std::move(bytes);
   c.queue.push_back(std::move(f));
   ++c.text_frames;
-  c.stats.queued = c.queue.size();
+  c.stats.queued = c.data_frames;
 }
 
 void ServerCore::refuse(Client& c, const std::string& message, StatusLevel level) {
@@ -196,7 +196,7 @@ bool ServerCore::queue_data(Client& c, ChannelId channel, SubscriptionId sub, ui
   c.queue.push_back(std::move(f));
   ++c.data_frames;
   c.data_bytes += frame;
-  c.stats.queued = c.queue.size();
+  c.stats.queued = c.data_frames;
   c.stats.queued_bytes = c.data_bytes;
   return true;
 }
@@ -257,7 +257,7 @@ bool ServerCore::pop(ClientId client, Frame& out) {
   } else {
     --c.text_frames;
   }
-  c.stats.queued = c.queue.size();
+  c.stats.queued = c.data_frames;
   c.stats.queued_bytes = c.data_bytes;
   return true;
 }

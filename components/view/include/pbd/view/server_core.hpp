@@ -55,7 +55,7 @@ struct ClientStats {
   uint64_t sent = 0;                         ///< message data frames handed out by pop()
   uint64_t dropped = 0;                      ///< message data frames dropped (queue full)
   uint64_t refused = 0;                      ///< client messages answered with an error status
-  size_t queued = 0;                         ///< frames queued now
+  size_t queued = 0;                         ///< message data frames queued now
   size_t queued_bytes = 0;                   ///< message data bytes queued now
   size_t subscriptions = 0;                  ///< subscriptions now
 };
