@@ -6,6 +6,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 pbd_add_gtest(view_tests SOURCES test_protocol.cpp test_server_core.cpp test_views.cpp test_fuzz.cpp
               LIBS pbd::view_core pbd::lab_msgs pbd::ur_kinematics nlohmann_json::nlohmann_json LABELS view)
+target_compile_definitions(view_tests PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 set(_pbd_view_node_dir ${CMAKE_CURRENT_BINARY_DIR}/node)
 add_test(NAME view_npm_install

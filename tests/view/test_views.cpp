@@ -10,7 +10,10 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 #include <limits>
+#include <map>
 
 namespace pbd::view {
 namespace {
@@ -278,6 +281,51 @@ TEST(ViewViews, OptionsOutsideTheirRangeAreRefusedByName) {
   o = ViewOptions{};
   o.tcp_path_step_m = 0;
   EXPECT_THROW(Views{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pbd::view
+
+namespace pbd::view {
+namespace {
+
+/// The shipped Foxglove layout names only channels and fields that exist (it cannot drift from the views).
+TEST(ViewViews, ShippedLayoutNamesExistingViewsAndFields) {
+  std::ifstream f(std::string(PBD_SOURCE_DIR) + "/config/foxglove/lab_layout.json");
+  ASSERT_TRUE(f) << "config/foxglove/lab_layout.json";
+  const json layout = json::parse(f);
+  std::map<std::string, json> schemas;
+  for (const auto& s : view_specs()) schemas[s.topic] = json::parse(s.schema);
+  size_t checked = 0;
+  auto check_path = [&](const std::string& path) {
+    const auto dot = path.find('.');
+    const std::string topic = path.substr(0, dot);
+    ASSERT_TRUE(schemas.count(topic)) << path;
+    if (dot != std::string::npos) {
+      const std::string field = path.substr(dot + 1);
+      EXPECT_TRUE(schemas[topic]["properties"].contains(field)) << path;
+    }
+    ++checked;
+  };
+  for (const auto& [id, cfg] : layout["configById"].items()) {
+    if (cfg.contains("topics"))
+      for (const auto& [topic, t] : cfg["topics"].items()) check_path(topic);
+    if (cfg.contains("paths"))
+      for (const auto& p : cfg["paths"]) check_path(p["value"]);
+    if (cfg.contains("path")) check_path(cfg["path"]);
+    if (cfg.contains("topicPath")) check_path(cfg["topicPath"]);
+  }
+  EXPECT_GE(checked, 12u);
+  // every panel in the arrangement is configured
+  std::function<void(const json&)> walk = [&](const json& n) {
+    if (n.is_string()) {
+      EXPECT_TRUE(layout["configById"].contains(n.get<std::string>())) << n;
+    } else {
+      walk(n["first"]);
+      walk(n["second"]);
+    }
+  };
+  walk(layout["layout"]);
 }
 
 }  // namespace

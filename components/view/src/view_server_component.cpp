@@ -27,7 +27,7 @@ struct ViewServerParams {
   std::string safety = "safety/status";
   std::string executor = "executor/status";
   int64_t tcp_path_points = 1500;        // points kept of the TCP's path, 2..100000
-  double tcp_period_s = 0.1;             // view/tcp_path at most this often [s], 0..10
+  double tcp_period_s = 0.125;           // view/tcp_path at most this often [s], 0..10
   int64_t streamline_seeds = 6;          // streamline seeds per side of the grid on the demonstration plane, 1..50
   double stats_period_s = 10;            // log the server's counts this often while a client is connected [s], 0: never
 };

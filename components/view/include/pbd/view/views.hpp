@@ -62,7 +62,7 @@ struct ViewOptions {
   std::string frame = "base";          ///< frame_id of the scene entities
   size_t tcp_path_points = 1500;       ///< points kept of the TCP's path, 2..100000
   double tcp_path_step_m = 0.002;      ///< a path point per this much motion [m], > 0
-  double tcp_period_s = 0.1;           ///< at most one view/tcp_path per this much time [s], >= 0
+  double tcp_period_s = 0.125;         ///< at most one view/tcp_path per this much time [s], >= 0
   int streamline_seeds = 6;            ///< seeds per side of the grid on the demonstration plane, 1..50
   double streamline_dt_s = 0.05;       ///< integration step of the streamlines [s], > 0
   size_t streamline_max_points = 300;  ///< points per streamline, 2..10000
