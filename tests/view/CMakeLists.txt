@@ -1,7 +1,7 @@
 # pbd::view (label view). view_tests: the protocol messages, the server's bookkeeping (subscriptions, demand,
 # bounded queues and drops on a made-up clock), the views (plane, streamlines, TCP path, JSON), seeded fuzzing of
 # client messages; no socket, no DDS. view_server_tests: the WebSocket server on DDS domains 37–41 and TCP ports
-# 2000–2049, with Foxglove's own client (@foxglove/ws-protocol) and omgidl decoder from the npm fixture
+# 2001–2005, with Foxglove's own client (@foxglove/ws-protocol) and omgidl decoder from the npm fixture
 # view_npm_install (tests/view/node, pinned by package-lock.json), and `pbd view` end to end.
 find_package(nlohmann_json 3 REQUIRED)
 pbd_add_gtest(view_tests SOURCES test_protocol.cpp test_server_core.cpp test_views.cpp test_fuzz.cpp
@@ -13,7 +13,7 @@ add_test(NAME view_npm_install
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/node/npm_install.sh ${CMAKE_CURRENT_SOURCE_DIR}/node ${_pbd_view_node_dir})
 set_tests_properties(view_npm_install PROPERTIES FIXTURES_SETUP view_npm LABELS view TIMEOUT 320)
 pbd_add_gtest(view_server_tests SOURCES test_view_server.cpp
-              LIBS pbd::view pbd::examples_data pbd::idl pbd::lab_msgs pbd::ur_kinematics nlohmann_json::nlohmann_json LABELS view
+              LIBS pbd::view pbd::components_builtin pbd::examples_data pbd::idl pbd::lab_msgs pbd::ur_kinematics nlohmann_json::nlohmann_json LABELS view
               PROPERTIES FIXTURES_REQUIRED view_npm TIMEOUT 120)
 add_dependencies(view_server_tests pbd)
 target_compile_definitions(view_server_tests PRIVATE PBD_CLI="$<TARGET_FILE:pbd>" PBD_VIEW_NODE_DIR="${_pbd_view_node_dir}")

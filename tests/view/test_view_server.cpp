@@ -6,12 +6,16 @@
 //    second client get every sample;
 //  - malformed JSON, unknown operations, oversized messages, unknown channels and binary messages get a status
 //    and the client stays served; a frame over the WebSocket limit closes only that connection;
-//  - `pbd view` end to end: the lab's views (TCP path, demonstrations, streamlines) next to robot/state.
+//  - `pbd view` end to end: the lab's views (TCP path, demonstrations, streamlines) next to robot/state;
+//  - the `view_server` component in a composition (domain 41, port 2005) serves its own process's topics, and a
+//    second one on the same port fails its configuration naming the address and port.
 #include "../common/host_test_util.hpp"
 #include "../common/linear_ds_model.hpp"
 
 #include <pbd/examples/example_data.hpp>
+#include <pbd/composition_loader.hpp>
 #include <pbd/lab/conversions.hpp>
+#include <pbd/runtime.hpp>
 #include <pbd/topic_traits.hpp>
 #include <pbd/view/server.hpp>
 
@@ -584,6 +588,42 @@ TEST(PbdView, ServesTheLabViewsNextToTheTopics) {
   }
   EXPECT_EQ(first["view/target"]["entities"][0]["spheres"][0]["pose"]["position"]["x"], target.x());
   EXPECT_EQ(first["view/tcp_path"]["entities"][0]["id"], "tcp_path");
+}
+
+TEST(ViewServerComponent, ServesItsProcessesTopicsAndABusyPortIsAConfigurationError) {
+  const std::string yaml =
+      "name: view_component_test\ndds: { domain: 41, discovery: multicast, lease_announcement_s: 0.5 }\n"
+      "machines: { local: { address: 127.0.0.1 } }\nprocesses:\n"
+      "  - name: lab\n    machine: local\n    components:\n"
+      "      - { type: example_source, name: source, params: { rate_hz: 50 } }\n"
+      "      - { type: view_server, name: view, params: { address: 127.0.0.1, port: 2005, stats_period_s: 0 } }\n"
+      "  - name: second\n    machine: local\n    components:\n"
+      "      - { type: view_server, name: view2, params: { address: 127.0.0.1, port: 2005 } }\n";
+  const Composition comp = load_composition_text(yaml, "view_component_test");
+  ProcessHost host(comp, "lab", pbd::test::quiet_host_options());
+  const StartReport r = host.start();
+  ASSERT_TRUE(r.ok) << r.str();
+  MiniWs c(2005);
+  ASSERT_TRUE(c.open()) << c.response();
+  ChannelId ch = 0;
+  for (auto adv = c.next("advertise"); adv && !ch; adv = ch ? adv : c.next("advertise")) ch = channel_of(*adv, "example/samples");
+  ASSERT_NE(ch, 0u) << "the topic of its own process is advertised";
+  c.text(encode_subscribe({{3, ch}}));
+  uint8_t code = 0;
+  std::string payload;
+  bool data = false;
+  for (int i = 0; i < 100 && !data; ++i) {
+    ASSERT_TRUE(c.frame(code, payload));
+    data = code == 0x2;
+  }
+  EXPECT_TRUE(data);
+
+  ProcessHost second(comp, "second", pbd::test::quiet_host_options());
+  const StartReport r2 = second.start();
+  EXPECT_FALSE(r2.ok);
+  EXPECT_NE(r2.str().find("cannot listen on 127.0.0.1:2005"), std::string::npos) << r2.str();
+  second.shutdown();
+  host.shutdown();
 }
 
 }  // namespace
