@@ -208,7 +208,12 @@ struct ViewServer::Impl {
     {
       std::error_code ec;
       auto con = ws.get_con_from_hdl(h, ec);
-      if (!ec) who = con->get_remote_endpoint();
+      if (!ec) {
+        who = con->get_remote_endpoint();
+        // small frames go out at once: no Nagle delay behind the client's delayed ACK (up to 40 ms a frame)
+        asio::error_code ignored;
+        con->get_raw_socket().set_option(asio::ip::tcp::no_delay(true), ignored);
+      }
     }
     {
       std::lock_guard<std::mutex> lk(core_mu);
