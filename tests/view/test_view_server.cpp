@@ -453,7 +453,8 @@ TEST(PbdView, ServesTheLabViewsNextToTheTopics) {
     if (l.value("event", "") == "message") first[l["topic"]] = l["decoded"];
   ASSERT_EQ(first.size(), 5u) << dump(lines);
   EXPECT_EQ(first["robot/state"]["robot_id"], "ur10");   // Foxglove's omgidl decoder on the live topic
-  EXPECT_GT(first["robot/state"]["tcp_pose"]["position"]["x"].get<double>(), 0.5);
+  const double last_seq = std::stod(first["robot/state"]["seq"].get<std::string>());
+  EXPECT_EQ(first["robot/state"]["tcp_pose"]["position"]["x"].get<double>(), 0.7 - 0.001 * last_seq);
   const json& demos = first["view/demonstrations"]["entities"];
   ASSERT_EQ(demos.size(), 3u);   // the transient-local demonstrations, all three
   EXPECT_EQ(demos[1]["id"], "demo/reach/1");
