@@ -6,9 +6,10 @@
 //   {"event":"status","level":L,"message":M}
 //   {"event":"message","topic":T,"timestamp":"ns","decoded":{...}}   (the first --print N per topic; then counts only)
 //   {"event":"done","received":{topic:n},"failed":{topic:n}}
-//   node client.js URL --topic T [--topic T ...] [--count N] [--print N] [--timeout S] [--settle S]
+//   node client.js URL --topic T [--topic T ...] [--count N] [--print N] [--all T] [--timeout S] [--settle S] [--idle S]
 // Subscribes to each --topic as soon as it is advertised; ends when every topic received N messages and then
-// S more seconds passed (--settle, default 0), or at the timeout (exit code 3), closing the connection.
+// S more seconds passed (--settle, default 0) or, with --idle S, once no message came for S seconds; at the
+// timeout it ends with exit code 3. --all T prints every message of topic T (not only the first N).
 "use strict";
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
 const { WebSocket } = require("ws");
@@ -22,20 +23,23 @@ const out = (o) => process.stdout.write(json(o) + "\n");
 const args = process.argv.slice(2);
 const url = args[0];
 const topics = [];
-let count = 10, print = 3, timeout = 30, settle = 0;
+let count = 10, print = 3, timeout = 30, settle = 0, idle = 0;
+const printAll = new Set();
 for (let i = 1; i < args.length; i++) {
   if (args[i] === "--topic") topics.push(args[++i]);
   else if (args[i] === "--count") count = Number(args[++i]);
   else if (args[i] === "--print") print = Number(args[++i]);
   else if (args[i] === "--timeout") timeout = Number(args[++i]);
   else if (args[i] === "--settle") settle = Number(args[++i]);
+  else if (args[i] === "--idle") idle = Number(args[++i]);
+  else if (args[i] === "--all") printAll.add(args[++i]);
 }
 
 const client = new FoxgloveClient({ ws: new WebSocket(url, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) });
 const subs = new Map();       // subscription id -> {topic, decode}
 const received = {}, failed = {};
 for (const t of topics) { received[t] = 0; failed[t] = 0; }
-let finished = false, settling = false;
+let finished = false, settling = false, idleTimer;
 
 function finish(code) {
   if (finished) return;
@@ -81,14 +85,20 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
   try {
     const v = s.decode(bytes);
     received[s.topic]++;
-    if (received[s.topic] <= print) out({ event: "message", topic: s.topic, timestamp, decoded: v });
+    if (received[s.topic] <= print || printAll.has(s.topic)) out({ event: "message", topic: s.topic, timestamp, decoded: v });
   } catch (e) {
     failed[s.topic]++;
     if (failed[s.topic] <= 3) out({ event: "decodeError", topic: s.topic, message: String(e && e.message ? e.message : e).replace(/\n/g, " | ") });
   }
   if (!settling && topics.length && topics.every((t) => received[t] >= count)) {
     settling = true;
-    clearTimeout(timer);
-    setTimeout(() => finish(0), settle * 1000);
+    if (idle <= 0) {
+      clearTimeout(timer);
+      setTimeout(() => finish(0), settle * 1000);
+    }
+  }
+  if (settling && idle > 0) {
+    if (idleTimer) clearTimeout(idleTimer);
+    idleTimer = setTimeout(() => { clearTimeout(timer); finish(0); }, idle * 1000);
   }
 });
