@@ -77,7 +77,8 @@ public:
     o.view.tcp_path_points = static_cast<size_t>(p.tcp_path_points);
     o.view.tcp_period_s = p.tcp_period_s;
     o.view.streamline_seeds = static_cast<int>(p.streamline_seeds);
-    o.log = [this](const std::string& line) { log().info(line); };
+    // the server's threads (sockets, discovery, readers) log through the component's executor
+    o.log = [this](const std::string& line) { ctx().post([this, line] { log().info(line); }); };
     domain_ = pbd::raw::own_domain(ctx(), "view_server/" + ctx().process() + "/" + ctx().name());
     try {
       server_ = std::make_unique<ViewServer>(domain_, o);   // throws naming the address and port
