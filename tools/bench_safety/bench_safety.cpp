@@ -73,12 +73,25 @@ int main(int argc, char** argv) {
   struct Scenario {
     const char* name;
     int people;
+    bool pillar;     // a floor-to-ceiling pillar (0.45 x 0.45 m) that hides part of the room
+    bool space;      // monitored_space set (the room inside its walls): unobserved space counts
   };
-  const Scenario scenarios[] = {{"arm only (moving)", 0}, {"one person walking in and out", 1}, {"two people, one reaching", 2}};
-  std::printf("\n| scenario | baseline p50 | baseline p99 | p50 | p99 | max | mean | CPU p50 | CPU p99 | CPU max | foreground px (mean) | cells (mean) |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  const Scenario scenarios[] = {{"arm only (moving)", 0, false, false},
+                                {"arm only (moving), monitored_space", 0, false, true},
+                                {"one person walking in and out", 1, false, false},
+                                {"one person walking in and out, monitored_space", 1, false, true},
+                                {"two people, one reaching", 2, false, false},
+                                {"two people, one reaching, monitored_space", 2, false, true},
+                                {"one person, a pillar", 1, true, false},
+                                {"one person, a pillar, monitored_space", 1, true, true}};
+  std::printf("\n| scenario | baseline p50 | baseline p99 | p50 | p99 | max | mean | CPU p50 | CPU p99 | CPU max | foreground px (mean) | cells (mean) | unobserved cells |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Scenario& s : scenarios) {
-    safety::SafetyMonitor m(cfg);
+    safety::MonitorConfig mc = cfg;
+    if (s.space) mc.monitored_space = {-2.95, 2.95, -2.95, 2.95, 0.0, 2.95};
+    sc.boxes.clear();
+    if (s.pillar) sc.boxes.push_back(scene::Box{{1.65, 0.75, 0}, {2.1, 1.2, 3}});
+    safety::SafetyMonitor m(mc);
     // Background over 12 arm poses.
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> U(-1, 1);
@@ -151,8 +164,8 @@ int main(int argc, char** argv) {
       }
     }
     const Stats st = stats(times), bs = stats(base), cs = stats(cpu_times);
-    std::printf("| %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.0f | %.0f |\n", s.name, bs.p50, bs.p99, st.p50,
-                st.p99, st.max, st.mean, cs.p50, cs.p99, cs.max, fg / frames, cells / frames);
+    std::printf("| %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.0f | %.0f | %zu |\n", s.name, bs.p50, bs.p99,
+                st.p50, st.p99, st.max, st.mean, cs.p50, cs.p99, cs.max, fg / frames, cells / frames, m.unobserved_cells().size());
   }
   std::printf("\nTimes in ms per frame (SafetyMonitor::process), wall clock and the thread's CPU time; baseline: one LUT\n"
               "pass over the frame (wall clock). Wall-clock tails above the CPU tails are preemption by other processes.\n");

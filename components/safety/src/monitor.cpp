@@ -76,6 +76,24 @@ inline double segment_segment_sq(const Vec3& p1, const Vec3& q1, const Vec3& p2,
   return dot(d, d);
 }
 
+/// The part [z_in, z_out] of the ray p(z) = t + z d (z >= 0) inside `box`; false if it misses.
+bool ray_box(const Vec3& t, const Vec3& d, const Box& box, double& z_in, double& z_out) {
+  const double lo[3] = {box.x_min, box.y_min, box.z_min}, hi[3] = {box.x_max, box.y_max, box.z_max};
+  z_in = 0;
+  z_out = kInf;
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < 1e-12) {
+      if (t[k] < lo[k] || t[k] > hi[k]) return false;
+      continue;
+    }
+    double a = (lo[k] - t[k]) / d[k], b = (hi[k] - t[k]) / d[k];
+    if (a > b) std::swap(a, b);
+    z_in = std::max(z_in, a);
+    z_out = std::min(z_out, b);
+  }
+  return z_out > z_in;
+}
+
 std::int64_t monotonic_ns() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -141,6 +159,18 @@ void validate(const MonitorConfig& c) {
         "must be above filter.min_range and at most 20 m");
   check(f.background_min_frames >= 1 && f.background_min_frames <= 60000, "filter.background_min_frames", f.background_min_frames,
         "must be in [1, 60000]");
+  const Box& b = c.monitored_space;
+  const bool unset = b.x_min == 0 && b.x_max == 0 && b.y_min == 0 && b.y_max == 0 && b.z_min == 0 && b.z_max == 0;
+  if (!unset) {
+    check(finite(b.x_min) && finite(b.x_max) && b.x_max > b.x_min, "monitored_space.x_max", b.x_max,
+          "must be finite and above monitored_space.x_min (all 0: not watched)");
+    check(finite(b.y_min) && finite(b.y_max) && b.y_max > b.y_min, "monitored_space.y_max", b.y_max,
+          "must be finite and above monitored_space.y_min (all 0: not watched)");
+    check(finite(b.z_min) && finite(b.z_max) && b.z_max > b.z_min, "monitored_space.z_max", b.z_max,
+          "must be finite and above monitored_space.z_min (all 0: not watched)");
+    check(b.x_max - b.x_min <= 50 && b.y_max - b.y_min <= 50 && b.z_max - b.z_min <= 50, "monitored_space size",
+          std::max({b.x_max - b.x_min, b.y_max - b.y_min, b.z_max - b.z_min}), "must be at most 50 m on a side");
+  }
   const ZoneParams& z = c.zones;
   check(finite(z.hysteresis) && z.hysteresis >= 0, "zones.hysteresis", z.hysteresis, "must be finite and >= 0 m");
   check(finite(z.dwell) && z.dwell >= 0, "zones.dwell", z.dwell, "must be finite and >= 0 s");
@@ -218,6 +248,7 @@ void SafetyMonitor::reset_background() noexcept {
   std::fill(far_.begin(), far_.end(), static_cast<float>(cfg_.filter.max_range));
   bg_frames_ = 0;
   bg_ready_ = false;
+  static_cells_.clear();
   bg_coverage_ = 0;
   bg_arm_fraction_ = 0;
 }
@@ -345,7 +376,113 @@ void SafetyMonitor::finish_background() {
   }
   bg_coverage_ = static_cast<double>(known) / N;
   bg_arm_fraction_ = static_cast<double>(arm_only) / N;
+  build_static_cells();
   bg_ready_ = true;
+}
+
+// Unobserved space: per pixel whose background is known away from the arm, the part of its ray inside
+// monitored_space from just behind the background (its depth + the foreground margin: the surface itself,
+// within its noise, is seen) to where the ray leaves the box; grouped in cell_size^2 cells like the
+// foreground (the cell's centre ray from the nearest start to the farthest end, at least min_cell_pixels).
+// Pixels that were only ever seen next to / on the arm (its base) are the arm's shadow, not counted here;
+// pixels that never gave a reading (far_ = max_range) start at max_range.
+void SafetyMonitor::build_static_cells() {
+  static_cells_.clear();
+  const Box& box = cfg_.monitored_space;
+  if (box.empty()) return;
+  const int W = cfg_.width, H = cfg_.height, cs = cfg_.filter.cell_size;
+  const FilterParams& f = cfg_.filter;
+  const auto& R = cfg_.camera_to_base.R;
+  const Vec3& t = cfg_.camera_to_base.p;
+  std::vector<Cell> acc(static_cast<std::size_t>(cells_x_) * cells_y_, Cell{std::numeric_limits<float>::infinity(), 0.f, 0});
+  for (int v = 0; v < H; ++v) {
+    const double ry = ray_y_[v];
+    for (int u = 0; u < W; ++u) {
+      const int i = v * W + u;
+      if (bg_count_[i] < f.background_min_frames) continue;   // unknown, or only next to / on the arm
+      const double rx = ray_x_[u];
+      const Vec3 d{R[0][0] * rx + R[0][1] * ry + R[0][2], R[1][0] * rx + R[1][1] * ry + R[1][2], R[2][0] * rx + R[2][1] * ry + R[2][2]};
+      double zin = 0, zout = 0;
+      if (!ray_box(t, d, box, zin, zout)) continue;
+      const double zb = far_[i];
+      const double start = std::max(zin, zb + f.foreground_margin + f.noise_sigmas * depth_noise_sigma(zb) + depth_resolution(zb, cfg_.unit));
+      if (!(zout > start)) continue;
+      Cell& c = acc[static_cast<std::size_t>(v / cs) * cells_x_ + u / cs];
+      c.z_near = std::min(c.z_near, static_cast<float>(start));
+      c.z_far = std::max(c.z_far, static_cast<float>(zout));
+      ++c.count;
+    }
+  }
+  const double fmin = std::min(cfg_.intrinsics.fx, cfg_.intrinsics.fy);
+  const double half_diag = cs / std::sqrt(2.0) / fmin;
+  for (int cy = 0; cy < cells_y_; ++cy) {
+    const double ry = (cy * cs + 0.5 * (cs - 1) - cfg_.intrinsics.cy) / cfg_.intrinsics.fy;
+    for (int cx = 0; cx < cells_x_; ++cx) {
+      const Cell& c = acc[static_cast<std::size_t>(cy) * cells_x_ + cx];
+      if (c.count < f.min_cell_pixels) continue;
+      const double rx = (cx * cs + 0.5 * (cs - 1) - cfg_.intrinsics.cx) / cfg_.intrinsics.fx;
+      const Vec3 dir{R[0][0] * rx + R[0][1] * ry + R[0][2], R[1][0] * rx + R[1][1] * ry + R[1][2], R[2][0] * rx + R[2][1] * ry + R[2][2]};
+      StaticCell sc;
+      sc.near = add(t, mul(dir, c.z_near));
+      sc.far = add(t, mul(dir, c.z_far));
+      sc.z_d = sensor_uncertainty(cfg_.sensor, c.z_near, half_diag * c.z_far);
+      static_cells_.push_back(sc);
+    }
+  }
+}
+
+UnobservedReport SafetyMonitor::unobserved_report(const ur::Vec6& q) const noexcept {
+  UnobservedReport r;
+  r.watched = !cfg_.monitored_space.empty();
+  if (!r.watched) return r;
+  if (!bg_ready_) {
+    std::snprintf(r.text, sizeof r.text, "unobserved space: no background model yet");
+    return r;
+  }
+  r.cells = static_cast<int>(static_cells_.size());
+  std::array<Capsule, 9> caps{};
+  arm_capsules(q, caps);
+  const Vec3 shoulder{0, 0, arm_->dh.d[0]};
+  const double fmin = std::min(cfg_.intrinsics.fx, cfg_.intrinsics.fy);
+  const double cs = cfg_.filter.cell_size;
+  double best_eff = kInf;
+  for (const StaticCell& c : static_cells_) {
+    const Vec3 seg = sub(c.far, c.near);
+    const double len = std::sqrt(dot(seg, seg));
+    const double zc = 0.5 * (std::sqrt(dot(sub(c.near, cfg_.camera_to_base.p), sub(c.near, cfg_.camera_to_base.p))) +
+                             std::sqrt(dot(sub(c.far, cfg_.camera_to_base.p), sub(c.far, cfg_.camera_to_base.p))));
+    const double side = cs * zc / fmin;
+    r.volume += len * side * side;
+    r.distance_to_reach = std::min(r.distance_to_reach, std::max(0.0, std::sqrt(point_segment_sq(shoulder, c.near, c.far)) - arm_->reach));
+    for (int k = 0; k < n_capsules_; ++k) {
+      double s = 0, tt = 0;
+      const double dd = std::sqrt(segment_segment_sq(c.near, c.far, caps[k].a, caps[k].b, s, tt)) - caps[k].radius;
+      if (dd - c.z_d < best_eff) {
+        best_eff = dd - c.z_d;
+        r.distance_to_arm = dd;
+        r.sensor_uncertainty = c.z_d;
+        r.point = add(c.near, mul(seg, s));
+        r.capsule = k;
+      }
+    }
+  }
+  if (r.cells == 0) {
+    std::snprintf(r.text, sizeof r.text, "unobserved space: none in the monitored space (every ray's background is its boundary)");
+    return r;
+  }
+  r.protective_distance = sep_.protective_distance(cfg_.separation.robot_max_speed, r.sensor_uncertainty, r.distance_to_arm);
+  r.max_speed = sep_.max_speed(r.distance_to_arm, r.sensor_uncertainty);
+  r.within_protective = r.distance_to_arm <= r.protective_distance;
+  std::snprintf(r.text, sizeof r.text,
+                "unobserved space behind the background: %d cells (%.2f m^3) in the monitored space, nearest %.3f m from the arm's %s "
+                "at (%.2f, %.2f, %.2f) (S_p at %.2f m/s: %.3f m, Z_d %.3f m; v_max there %.3f m/s), %.3f m from its reach%s",
+                r.cells, r.volume, r.distance_to_arm, r.capsule >= 0 && r.capsule < 8 ? ur::capsule_name(r.capsule) : "tool",
+                r.point[0], r.point[1], r.point[2], cfg_.separation.robot_max_speed, r.protective_distance, r.sensor_uncertainty,
+                r.max_speed, r.distance_to_reach,
+                r.within_protective ? ": WITHIN the protective distance, the arm will be slowed or stopped: move the camera (or add one) "
+                                      "so that the space is seen"
+                                    : "");
+  return r;
 }
 
 void SafetyMonitor::restart(std::int64_t now_ns) noexcept {
@@ -487,6 +624,7 @@ void SafetyMonitor::decide(std::int64_t now_ns) noexcept {
   out_.speed_scale = scale_;
   out_.sensor_ok = true;
   out_.closest_occluded = geom_.occluded;
+  out_.closest_unobserved = geom_.unobserved;
   out_.closest_point = geom_.point;
   out_.closest_arm_point = geom_.arm_point;
   out_.closest_capsule = geom_.capsule;
@@ -495,9 +633,12 @@ void SafetyMonitor::decide(std::int64_t now_ns) noexcept {
     std::snprintf(out_.reason_text, sizeof out_.reason_text, "nobody seen%s", dwelling ? ", dwell before leaving the zone" : ramping ? ", ramping up" : "");
     return;
   }
-  out_.reason = dwelling ? Reason::Dwell : ramping ? Reason::Ramp : geom_.occluded ? Reason::Occluded : Reason::Person;
+  out_.reason = dwelling ? Reason::Dwell
+                : ramping ? Reason::Ramp
+                : geom_.unobserved ? Reason::Unobserved
+                : geom_.occluded ? Reason::Occluded : Reason::Person;
   std::snprintf(out_.reason_text, sizeof out_.reason_text, "%s at %.2f m (S_p %.2f m, Z_d %.3f m, v_r %.2f m/s, v_max %.2f m/s)%s",
-                geom_.occluded ? "hidden space behind a person" : "person", d, out_.protective_distance, zd, v_r_, vmax,
+                geom_.unobserved ? "unobserved space behind furniture" : geom_.occluded ? "hidden space behind a person" : "person", d, out_.protective_distance, zd, v_r_, vmax,
                 dwelling ? ", dwell before leaving the zone" : ramping ? ", ramping up" : "");
 }
 
@@ -660,10 +801,42 @@ const SafetyResult& SafetyMonitor::process(const DepthImageView& frame, const Ro
         best.point = add(pn, mul(sub(pf, pn), s_best));
         best.arm_point = add(sf.caps[k_best].a, mul(sub(sf.caps[k_best].b, sf.caps[k_best].a), t_best));
         best.occluded = s_best > 1e-9 && c.z_far > c.z_near;
+        best.unobserved = false;
       }
     }
   }
+  // Unobserved space behind the background (precomputed): the same distance test, decided like a cell.
+  for (const StaticCell& c : static_cells_) {
+    const double lb = std::sqrt(point_segment_sq(centre, c.near, c.far)) - bound;
+    if (lb - c.z_d > best.effective && lb > cfg_.separation.reach_distance) continue;
+    double cell_d = kInf, s_best = 0, t_best = 0;
+    int k_best = -1;
+    for (int k = 0; k < n_capsules_; ++k) {
+      double s = 0, tt = 0;
+      const double dd = std::sqrt(segment_segment_sq(c.near, c.far, sf.caps[k].a, sf.caps[k].b, s, tt)) - sf.caps[k].radius;
+      if (dd < cell_d) {
+        cell_d = dd;
+        s_best = s;
+        t_best = tt;
+        k_best = k;
+      }
+    }
+    const double vmax = sep_.max_speed(cell_d, c.z_d);
+    const double eff = cell_d - c.z_d;
+    if (vmax < best_vmax || (vmax == best_vmax && eff < best.effective)) {
+      best_vmax = vmax;
+      best.distance = cell_d;
+      best.z_d = c.z_d;
+      best.effective = eff;
+      best.capsule = k_best;
+      best.point = add(c.near, mul(sub(c.far, c.near), s_best));
+      best.arm_point = add(sf.caps[k_best].a, mul(sub(sf.caps[k_best].b, sf.caps[k_best].a), t_best));
+      best.occluded = true;
+      best.unobserved = true;
+    }
+  }
   out_.occupied_cells = occupied;
+  out_.unobserved_cells = static_cast<int>(static_cells_.size());
   geom_ = best;
   have_geometry_ = true;
   if (best.distance < kInf) {

@@ -51,6 +51,7 @@ enum class Reason : std::uint8_t {
   Clear,            ///< nobody seen
   Person,           ///< the nearest foreground point limits the speed
   Occluded,         ///< space hidden behind a foreground object limits the speed
+  Unobserved,       ///< space in the monitored space hidden behind the background (furniture) limits the speed
   Dwell,            ///< distance allows more, waiting for the dwell time
   Ramp,             ///< speed ramping up
   WaitingForFrame,  ///< no frame yet since start / restart (not latched until the frame timeout)
@@ -95,6 +96,15 @@ struct FaultParams {
   double robot_state_max_age = 0.05;   ///< [s]
 };
 
+/// An axis-aligned box in the robot's base frame [m]. Empty (all 0, the default): not set.
+struct Box {
+  double x_min = 0, x_max = 0, y_min = 0, y_max = 0, z_min = 0, z_max = 0;
+  bool empty() const noexcept { return !(x_max > x_min && y_max > y_min && z_max > z_min); }
+  bool contains(const ur::Vec3& p) const noexcept {
+    return p[0] >= x_min && p[0] <= x_max && p[1] >= y_min && p[1] <= y_max && p[2] >= z_min && p[2] <= z_max;
+  }
+};
+
 struct MonitorConfig {
   Intrinsics intrinsics{};
   ur::Transform camera_to_base{};      ///< x_base = R x_camera + p (from the calibration)
@@ -107,6 +117,11 @@ struct MonitorConfig {
   SeparationParams separation{};
   SensorParams sensor{};               ///< sensor.calibration_residual is required
   FilterParams filter{};
+  /// The watched volume (base frame): inside it, the space the camera cannot see behind the learned
+  /// background (furniture, pillars: along each background pixel's ray from just behind its depth to where
+  /// the ray leaves the box) counts as occupied. The floor and the walls bound it, so their shadows fall
+  /// outside. Empty: not watched (only the space behind foreground objects counts).
+  Box monitored_space{};
   ZoneParams zones{};
   FaultParams faults{};
 };
@@ -136,10 +151,29 @@ struct SafetyResult {
   int arm_pixels = 0;                      ///< removed by the self-filter
   int occupied_cells = 0;                  ///< cells that count
   bool closest_occluded = false;           ///< the nearest occupied point is hidden space, not a surface
+  bool closest_unobserved = false;         ///< ... hidden behind the background (monitored_space)
+  int unobserved_cells = 0;                ///< static cells of unobserved space (monitored_space)
   ur::Vec3 closest_point{};                ///< nearest occupied point (base frame)
   ur::Vec3 closest_arm_point{};            ///< nearest point on the arm's capsule axes (base frame)
   int closest_capsule = -1;                ///< 0..7 ur::capsule_name, 8 the tool
   char reason_text[160] = "waiting for the first frame";
+};
+
+/// The setup report (finish_background, unobserved_report): how near the space the camera cannot see comes
+/// to the arm. Distances in the base frame [m].
+struct UnobservedReport {
+  bool watched = false;             ///< a monitored_space is set
+  int cells = 0;                    ///< cells of unobserved space in the box (after finish_background)
+  double volume = 0;                ///< their volume, approximately [m^3]
+  double distance_to_arm = std::numeric_limits<double>::infinity();     ///< to the arm's capsules at the pose
+  double distance_to_reach = std::numeric_limits<double>::infinity();   ///< to the reach sphere (shoulder, arm.reach)
+  double sensor_uncertainty = 0;    ///< Z_d of the nearest cell
+  double protective_distance = 0;   ///< S_p at robot_max_speed for that cell (v_h by its distance)
+  double max_speed = 0;             ///< v_max(distance_to_arm) [m/s]
+  bool within_protective = false;   ///< distance_to_arm <= S_p at robot_max_speed: the arm will be slowed / stopped
+  ur::Vec3 point{};                 ///< nearest unobserved point
+  int capsule = -1;                 ///< nearest capsule
+  char text[512] = "no monitored_space: space hidden behind furniture is not watched";
 };
 
 class SafetyMonitor {
@@ -180,6 +214,16 @@ class SafetyMonitor {
   /// the arm covered a pixel in every learning frame, a person behind that spot would be missed, so
   /// this should be little more than the static base's silhouette.
   double background_arm_fraction() const noexcept { return bg_arm_fraction_; }
+  /// The setup report at joint positions `q` (not real-time: call at configure / activation): the nearest
+  /// unobserved space in monitored_space to the arm at `q` and to its reach, and whether it is within the
+  /// protective distance at robot_max_speed (then the operator should move the camera). Needs the background.
+  UnobservedReport unobserved_report(const ur::Vec6& q) const noexcept;
+  /// Cells of unobserved space (precomputed by finish_background): their ray segment in the base frame.
+  struct StaticCell {
+    ur::Vec3 near{}, far{};
+    double z_d = 0;
+  };
+  const std::vector<StaticCell>& unobserved_cells() const noexcept { return static_cells_; }
 
   // ---- per frame (noexcept, allocation-free) --------------------------------------------------------
   /// Processes one frame with the robot state at `now_ns`. A frame whose seq is not above the last one
@@ -213,10 +257,12 @@ class SafetyMonitor {
     double z_d = 0;
     double effective = std::numeric_limits<double>::infinity();   // distance - z_d
     bool occluded = false;
+    bool unobserved = false;   // a static cell (behind the background)
     ur::Vec3 point{}, arm_point{};
     int capsule = -1;
   };
   void arm_capsules(const ur::Vec6& q, std::array<ur::Capsule, 9>& out) const noexcept;
+  void build_static_cells();
   bool frame_ok(const DepthImageView& frame) const noexcept;
   bool robot_fresh(const RobotState& robot, std::int64_t now_ns) const noexcept;
   void latch(Fault fault, std::int64_t now_ns, double value, double limit) noexcept;
@@ -237,6 +283,7 @@ class SafetyMonitor {
   std::vector<std::uint16_t> bg_count_;
   std::vector<float> bg_max_;                     // farthest reading of all (arm or not) [m]
   std::vector<Cell> cells_;
+  std::vector<StaticCell> static_cells_;          // unobserved space in monitored_space (finish_background)
   std::vector<std::uint8_t> labels_;
   std::vector<float> z_lut_;                      // value -> metres (0 invalid / out of range)
   std::uint16_t code_min_ = 0, code_max_ = 0;     // valid value range [code_min, code_max)
