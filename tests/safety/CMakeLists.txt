@@ -1,7 +1,8 @@
 # Tests of the Kinect safety libraries (label `safety`): the separation formula and monitor core,
 # synthetic scenes and fakenect dumps, and (with libfreenect) replay through the real libfreenect path.
 pbd_add_gtest(pbd_test_safety_core test_separation.cpp test_monitor.cpp test_background_dump.cpp test_unobserved.cpp
-  LIBS pbd::safety pbd::scene LABELS safety)
+  LIBS pbd::safety pbd::scene pbd::scene_file LABELS safety)
+target_compile_definitions(pbd_test_safety_core PRIVATE PBD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 pbd_add_gtest(pbd_test_safety_scene test_scene.cpp
   LIBS pbd::scene LABELS safety)
 # test_monitor.cpp replaces the global operator new/delete to count allocations.

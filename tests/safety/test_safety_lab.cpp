@@ -233,7 +233,9 @@ struct SafetyLabRig {
   StatusRec last_status() { return drv->statuses.empty() ? StatusRec{} : drv->statuses.back(); }
 
   /// Starts the processes (camera: `pause_s` > 0 pauses it at `pause_at_s` of scene time).
-  void start(const std::string& scene_file, int domain, int port_base, double pause_at_s = 0, double pause_s = 0) {
+  /// `monitored_space`: the monitor's parameter (empty: not watched).
+  void start(const std::string& scene_file, int domain, int port_base, double pause_at_s = 0, double pause_s = 0,
+             std::vector<double> monitored_space = {}) {
     scene = pbd::scene::load_scene_file(scene_file);
     const pbd::ur::Vec6 cam = pbd::scene::camera_pose(scene.scene);
     using pbd::test::component;
@@ -256,7 +258,7 @@ struct SafetyLabRig {
         {{"robot_id", std::string("ur10")}, {"camera_pose", std::vector<double>(cam.begin(), cam.end())},
          {"calibration_residual", kResidual}, {"max_range", 8.0}, {"robot_max_speed", 0.25}, {"deceleration", 0.5},
          {"background_frames", int64_t{180}}, {"processing_deadline_s", 2.0}, {"intrusion_distance", kC},
-         {"robot_uncertainty", kZr}, {"robot_state_max_age_s", 0.2}})}));
+         {"robot_uncertainty", kZr}, {"robot_state_max_age_s", 0.2}, {"monitored_space", monitored_space}})}));
     std::map<std::string, pbd::ParamValue> camera{{"scene", scene_file}, {"robot_id", std::string("ur10")}};
     if (pause_s > 0) {
       camera["pause_at_s"] = pause_at_s;
@@ -277,7 +279,9 @@ struct SafetyLabRig {
   /// convergence. The background is learned while the arm sweeps through a few poses (movej through the bridge, not
   /// the executor), so that every pixel is seen past the moving links (the monitor's learning procedure,
   /// components/safety/README.md); once the monitor is Clear the executor is started.
-  void learn_and_start() {
+  /// `expect_clear` false: the monitor is expected never to clear (unobserved space near the arm); the executor is
+  /// started once the background is learned.
+  void learn_and_start(bool expect_clear = true) {
     ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return !drv->states.empty(); }); }, 60s)) << "no robot/state";
     locked([&] {
       drv->a = {drv->tcp[0] + 0.25, drv->tcp[1] - 0.25, drv->tcp[2] - 0.1};
@@ -303,8 +307,15 @@ struct SafetyLabRig {
     drv->publish_model(drv->a);
     drv->flip = true;
     // background learned (180 frames = 6 s, over the sweep), then Clear after the dwell: start
-    ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().zone == 0 && last_status().sensor_ok; }); }, 90s))
-        << "monitor never clear: " << locked([&] { return last_status().reason; });
+    if (expect_clear) {
+      ASSERT_TRUE(pbd::test::eventually([&] { return locked([&] { return last_status().zone == 0 && last_status().sensor_ok; }); }, 90s))
+          << "monitor never clear: " << locked([&] { return last_status().reason; });
+    } else {
+      ASSERT_TRUE(pbd::test::eventually([&] {
+        return locked([&] { return last_status().sensor_ok && last_status().reason.rfind("learning", 0) != 0 &&
+                                   last_status().reason.find("waiting") == std::string::npos; });
+      }, 90s)) << "background never learned: " << locked([&] { return last_status().reason; });
+    }
     t_start = drv->now_s();
     wall_start = std::chrono::steady_clock::now();
     drv->start_executor();
@@ -327,6 +338,10 @@ struct SafetyLabRig {
 };
 
 /// What a walk-in did to the arm (from the records, on the simulated clock).
+/// The monitored space of the lab's rooms ([-3, 3]^2 x [0, 3]): inside the walls and below the ceiling by 5 cm, from the
+/// floor, so that their shadows fall outside it.
+const std::vector<double> kRoomInside{-2.95, 2.95, -2.95, 2.95, 0.0, 2.95};
+
 struct WalkResult {
   double first_slow = NAN, first_stop = NAN;   // process clock [s]
   double min_all = INFINITY, t_closest = 0, speed_closest = 0, min_moving = INFINITY, max_speed_near = 0;
@@ -415,7 +430,7 @@ TEST(SafetyLab, APersonWalkingInSlowsAndStopsTheArmItResumesAndStaleFramesLatchU
   fs::create_directories(dir);
   std::ofstream(dir / "walk.yaml") << kScene;
   SafetyLabRig lab;
-  lab.start((dir / "walk.yaml").string(), 25, 1700, kPauseAt, kPause);
+  lab.start((dir / "walk.yaml").string(), 25, 1700, kPauseAt, kPause, kRoomInside);
   if (HasFatalFailure()) return;
   lab.learn_and_start();
   if (HasFatalFailure()) return;
@@ -522,6 +537,9 @@ int person_pixels(pbd::scene::Scene s, double t, const pbd::ur::Vec6& q, bool fu
 // (scene ground truth, the whole body) falls below C + Z_r + the residual, is at rest when the person is closest, and
 // resumes by itself after they leave. The renderer measures how much of the person the cabinet hid at the first Stop
 // and when they were closest (asserted: more than a fifth, less than all). DDS domain 32, ursim port_base 1750.
+// No monitored_space here: the cabinet's own static shadow reaches the arm's base at floor level (the setup report,
+// Unobserved.TheLabScenesSetupReports), which would keep the arm stopped the whole time (as in the pillar test below);
+// this test is about the shadow of the partly visible person.
 TEST(SafetyLab, APersonPartlyHiddenBehindACabinetStillSlowsAndStopsTheArmAndItResumesAfterTheyLeave) {
   SafetyLabRig lab;
   lab.start(std::string(PBD_SOURCE_DIR) + "/config/scenes/occluded_walk_in.yaml", 32, 1750);
@@ -555,4 +573,48 @@ TEST(SafetyLab, APersonPartlyHiddenBehindACabinetStillSlowsAndStopsTheArmAndItRe
   EXPECT_LT(seen_close, 0.8 * all_close) << "the cabinet did not hide the person when closest: nothing occluded";
   EXPECT_GT(seen_close, 0) << "wholly hidden";
   EXPECT_LT(seen_stop, 0.8 * all_stop) << "the person was not partly hidden when the arm stopped";
+}
+
+// Space the camera cannot see counts as occupied, in the closed loop (issue 10): config/scenes/pillar_walk_in.yaml, the
+// walk-in person wholly hidden behind a floor-to-ceiling pillar for about 1.9 s. With the room as the monitored space,
+// the pillar's shadow (from the Kinect high in the corner) reaches the arm's base at floor level (the setup report:
+// Unobserved.TheLabScenesSetupReports), so no separation is ever known to be safe: the monitor keeps the arm stopped the
+// whole time — before, while and after the person walks past hidden — with "unobserved space behind furniture" as
+// its reason, sensor_ok (not a fault), and the arm never moves faster than 5 mm/s. DDS domain 33, ursim port_base 1760.
+TEST(SafetyLab, APillarsShadowThatReachesTheArmKeepsItStoppedAndSaysWhy) {
+  SafetyLabRig lab;
+  lab.start(std::string(PBD_SOURCE_DIR) + "/config/scenes/pillar_walk_in.yaml", 33, 1760, 0, 0, kRoomInside);
+  if (HasFatalFailure()) return;
+  ASSERT_FALSE(lab.scene.scene.boxes.empty()) << "the scene has no pillar";
+  lab.learn_and_start(false);
+  if (HasFatalFailure()) return;
+  const double person_out = lab.walked(lab.path_length());
+  ASSERT_TRUE(pbd::test::eventually([&] { return lab.drv->now_s() - lab.t0 > person_out + 1.0; }, 150s)) << "simulated time stalled";
+  std::vector<StateRec> states;
+  std::vector<StatusRec> statuses;
+  lab.locked([&] {
+    states = lab.drv->states;
+    statuses = lab.drv->statuses;
+    return 0;
+  });
+  int n = 0, unobserved = 0;
+  for (const auto& st : statuses) {
+    if (st.t < lab.t_start) continue;
+    ++n;
+    EXPECT_EQ(st.zone, 2) << "at " << st.t - lab.t0 << " s: " << st.reason;
+    EXPECT_TRUE(st.sensor_ok) << st.reason;
+    if (st.reason.find("unobserved space behind furniture") != std::string::npos) ++unobserved;
+  }
+  EXPECT_GT(n, 500);
+  EXPECT_GT(unobserved, 0.95 * n) << "Stop decided by something else than the unobserved space";
+  double fastest = 0, min_true = INFINITY;
+  for (const auto& r : states) {
+    if (r.t < lab.t_start) continue;
+    fastest = std::max(fastest, r.speed);
+    min_true = std::min(min_true, true_distance(lab.scene.scene, r.t - lab.t0, r.q));
+  }
+  std::printf("pillar: %d statuses after the start, all Stop, %d decided by the unobserved space; arm at most %.4f m/s; the "
+              "hidden person came to %.3f m of the arm (true separation)\n", n, unobserved, fastest, min_true);
+  EXPECT_LT(fastest, 0.005);
+  EXPECT_LT(min_true, 0.6) << "the person never came close: the scene does not test anything";
 }

@@ -259,3 +259,41 @@ TEST(Unobserved, ABadMonitoredSpaceIsRefusedNamingTheField) {
   cfg.monitored_space = {};
   EXPECT_NO_THROW(SafetyMonitor{cfg});   // all 0: not watched
 }
+
+#include <pbd/scene/scene_file.hpp>
+
+// The setup report for the lab's scenes with the monitored space inside their walls, the background learned at the
+// closed-loop test's poses (home and the base swept by +-0.6 rad): printed (the README quotes it) and asserted for
+// what the closed-loop tests rely on — the walk-in's corner table and the cabinet leave the arm free at home, the
+// floor-to-ceiling pillar's shadow reaches the arm (the monitor keeps it stopped and says so).
+TEST(Unobserved, TheLabScenesSetupReports) {
+  struct Case {
+    const char* file;
+    bool within;
+  };
+  for (const Case& k : {Case{"walk_in.yaml", false}, Case{"occluded_walk_in.yaml", true}, Case{"pillar_walk_in.yaml", true}}) {
+    SCOPED_TRACE(k.file);
+    const scene::SceneFile f = scene::load_scene_file(std::string(PBD_SOURCE_DIR) + "/config/scenes/" + k.file);
+    scene::Scene s = f.scene;
+    s.people.clear();
+    scene::Renderer r(s.sensor);
+    MonitorConfig cfg = monitor_config(s);
+    cfg.monitored_space = {s.room.min[0] + 0.05, s.room.max[0] - 0.05, s.room.min[1] + 0.05, s.room.max[1] - 0.05, s.room.min[2],
+                           s.room.max[2] - 0.05};
+    SafetyMonitor m(cfg);
+    const ur::Vec6 home = s.robot.q;
+    std::vector<std::uint16_t> img(kDepthPixels);
+    int n = 0;
+    for (const ur::Vec6& dq : {ur::Vec6{0.6, 0.3, -0.3, 0, 0, 0}, ur::Vec6{-0.6, -0.2, 0.3, 0, 0, 0}, ur::Vec6{}}) {
+      for (int i = 0; i < 6; ++i) s.robot.q[i] = home[i] + dq[i];
+      r.render(s, 0, 51, ++n, img.data());
+      DepthImageView v;
+      v.data = img.data();
+      m.add_background_frame(v, at(s.robot.q, 0));
+    }
+    m.finish_background();
+    const UnobservedReport rep = m.unobserved_report(home);
+    std::printf("%s: %s\n", k.file, rep.text);
+    EXPECT_EQ(rep.within_protective, k.within) << rep.text;
+  }
+}

@@ -58,6 +58,7 @@ struct SafetyMonitorParams {
   double self_filter_margin = 0.05;
   double max_range = 6.0;
   bool occlusion = true;
+  std::vector<double> monitored_space;             // [x_min, x_max, y_min, y_max, z_min, z_max] base frame [m]; empty: not watched
   // faults
   double frame_period_s = 1.0 / 30.0;
   double max_missed_periods = 3.0;
@@ -101,6 +102,9 @@ public:
         .param("self_filter_margin", &Params::self_filter_margin, "m", 0.0, 1.0, "points this near a link capsule are the arm")
         .param("max_range", &Params::max_range, "m", 0.5, 20.0, "readings farther are ignored")
         .param("occlusion", &Params::occlusion, "space hidden behind foreground objects counts as occupied")
+        .param("monitored_space", &Params::monitored_space, "m", -50.0, 50.0,
+               "watched box in the base frame [x_min, x_max, y_min, y_max, z_min, z_max] (inside the walls, z_min the floor): the "
+               "space in it the camera cannot see behind the background (furniture) counts as occupied; empty: not watched (warned)")
         .param("frame_period_s", &Params::frame_period_s, "s", 0.001, 1.0, "the camera's frame period")
         .param("max_missed_periods", &Params::max_missed_periods, "1", 1.0, 100.0, "no fresh frame this many periods: fault")
         .param("min_valid_fraction", &Params::min_valid_fraction, "1", 0.0, 1.0, "fewer valid pixels: fault")
@@ -128,6 +132,18 @@ public:
                                   std::to_string(p.calibration_residual));
     if (p.intrinsics.size() != 4) throw std::invalid_argument("parameter `intrinsics`: needs 4 values fx, fy, cx, cy [px]");
     if (p.tcp.size() != 6) throw std::invalid_argument("parameter `tcp`: needs 6 values [x, y, z, rx, ry, rz]");
+    if (!p.monitored_space.empty() && p.monitored_space.size() != 6)
+      throw std::invalid_argument("parameter `monitored_space`: needs 6 values [x_min, x_max, y_min, y_max, z_min, z_max] [m] (or none), got " +
+                                  std::to_string(p.monitored_space.size()));
+    if (p.monitored_space.size() == 6) {
+      const auto& b = p.monitored_space;
+      for (int k = 0; k < 3; ++k)
+        if (!(b[2 * k + 1] > b[2 * k]))
+          throw std::invalid_argument("parameter `monitored_space`: " + std::string("xyz").substr(k, 1) + "_max " +
+                                      std::to_string(b[2 * k + 1]) + " must be above " + std::string("xyz").substr(k, 1) + "_min " +
+                                      std::to_string(b[2 * k]));
+      c.monitored_space = {b[0], b[1], b[2], b[3], b[4], b[5]};
+    }
     ur::Vec6 pose{}, tcp{};
     for (int i = 0; i < 6; ++i) {
       pose[i] = p.camera_pose[i];
@@ -160,6 +176,10 @@ public:
     c.faults.robot_state_max_age = p.robot_state_max_age_s;
     monitor_ = std::make_unique<SafetyMonitor>(c, clock().now_ns());   // throws std::invalid_argument naming the field
     bg_frames_ = 0;
+    reported_ = false;
+    if (c.monitored_space.empty())
+      log().warn("parameter `monitored_space` not set: a person wholly hidden behind furniture is not seen (set the box the "
+                 "arm's cell occupies, inside the walls, to count the space the camera cannot see as occupied)");
     if (!p.background_dump.empty()) {   // throws std::invalid_argument naming the folder / file: configure fails
       const scene::BackgroundDumpReport b = scene::learn_background_from_dump(*monitor_, p.background_dump);
       char line[200];
@@ -249,7 +269,17 @@ private:
       publish_learning_locked();
       return;
     }
+    if (!reported_ && robot_.valid) report_unobserved_locked();
     publish_locked(monitor_->process(v, robot_, clock().now_ns()));
+  }
+  // The setup report, once the background is known and the arm's pose too: how near the unobserved space in the
+  // monitored space comes to the arm; a warning when within the protective distance at robot_max_speed.
+  void report_unobserved_locked() {
+    reported_ = true;
+    const UnobservedReport r = monitor_->unobserved_report(robot_.q);
+    if (!r.watched) return;
+    if (r.within_protective) log().warn(r.text);
+    else log().info(r.text);
   }
 
   void publish_learning_locked() {
@@ -297,6 +327,7 @@ private:
   uint64_t last_seq_ = 0;
   uint64_t bad_headers_ = 0;
   bool intrinsics_checked_ = false;
+  bool reported_ = false;   // the setup report (unobserved space) was logged
   Fault last_fault_ = Fault::None;
   Zone last_zone_ = Zone::Stop;
   pbd::TimerId timer_ = 0;
