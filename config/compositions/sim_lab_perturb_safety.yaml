@@ -108,4 +108,7 @@ processes:
         # camera_pose: `pbd scene config/scenes/perturb_person.yaml --camera-pose`
         params: { robot_id: ur10, camera_pose: [2.6, 1.8, 2.5, -1.127935, -2.087453, 1.205693], calibration_residual: 0.01,
                   max_range: 8.0, robot_max_speed: 0.25, deceleration: 0.5, background_frames: 300,
-                  robot_state_max_age_s: 0.2, processing_deadline_s: 0.1 }
+                  robot_state_max_age_s: 0.2, processing_deadline_s: 0.1,
+                  # the room of perturb_person.yaml inside its walls and ceiling (5 cm), from the floor: the space the camera
+                  # cannot see behind its furniture counts as occupied (the corner table's shadow: 1.9 m from the arm)
+                  monitored_space: [-2.95, 2.95, -2.95, 2.95, 0.0, 2.95] }
