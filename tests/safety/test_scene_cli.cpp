@@ -56,6 +56,17 @@ TEST(SceneCli, WritesTheDumpTheLibraryRendersPrintsThePoseAndNamesBadKeys) {
   EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + (dir / "bad3.yaml").string() + " --camera-pose", out), 1);
   EXPECT_NE(out.find("key `camera`: missing"), std::string::npos) << out;
   EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + file, out), 2) << out;   // no action: usage
+  // the setup report: the corner table's shadow is far from the arm (exit 0); the pillar's reaches it (exit 3, warned)
+  ASSERT_EQ(run(std::string(PBD_CLI) + " scene " + file + " --unobserved", out), 0) << out;
+  EXPECT_NE(out.find("monitored_space: [-2.950, 2.950, -2.950, 2.950, 0.000, 2.950]"), std::string::npos) << out;
+  EXPECT_EQ(out.find("WITHIN"), std::string::npos) << out;
+  const std::string pillar = std::string(PBD_SOURCE_DIR) + "/config/scenes/pillar_walk_in.yaml";
+  ASSERT_EQ(run(std::string(PBD_CLI) + " scene " + pillar + " --unobserved --robot-max-speed 0.25", out), 3) << out;
+  EXPECT_NE(out.find("WITHIN the protective distance"), std::string::npos) << out;
+  EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + pillar + " --unobserved --monitored-space 1,2,3", out), 2) << out;
+  EXPECT_NE(out.find("--monitored-space needs 6 numbers"), std::string::npos) << out;
+  EXPECT_EQ(run(std::string(PBD_CLI) + " scene " + pillar + " --unobserved --monitored-space 1,0,-1,1,0,2", out), 1) << out;
+  EXPECT_NE(out.find("monitored_space.x_max"), std::string::npos) << out;
   fs::remove_all(dir);
 }
 
@@ -103,6 +114,9 @@ TEST(SafetyMonitorComponent, RefusesAMissingCalibrationNamingTheParameter) {
       {{{"calibration_residual", 0.01}}, "camera_pose"},
       {{{"camera_pose", pose}}, "calibration_residual"},
       {{{"camera_pose", pose}, {"calibration_residual", 0.0}}, "calibration_residual"},
+      {{{"camera_pose", pose}, {"calibration_residual", 0.01}, {"monitored_space", std::vector<double>{-1, 1, -1}}}, "monitored_space"},
+      {{{"camera_pose", pose}, {"calibration_residual", 0.01}, {"monitored_space", std::vector<double>{-1, 1, 1, -1, 0, 2}}},
+       "monitored_space"},
   };
   for (const auto& k : cases) {
     pbd::Composition c = pbd::test::local_composition("monitor_config", 30);

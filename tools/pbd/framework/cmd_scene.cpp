@@ -4,6 +4,7 @@
 #include "common.hpp"
 
 #include <pbd/runtime.hpp>
+#include <pbd/safety/monitor.hpp>
 #include <pbd/scene/dump.hpp>
 #include <pbd/scene/scene_file.hpp>
 
@@ -25,6 +26,12 @@ const pbd::cli::Command reg{
     "  pbd scene FILE --publish [--duration S] [--domain N | --composition FILE [--machine M]]\n"
     "                                                        publish the frames on kinect/depth at the file's rate\n"
     "  pbd scene FILE --camera-pose                          print the camera-to-base pose (safety_monitor camera_pose)\n"
+    "  pbd scene FILE --unobserved [--monitored-space X0,X1,Y0,Y1,Z0,Z1] [--robot-max-speed V]\n"
+    "                                                        the safety_monitor's setup report: how near the space the\n"
+    "                                                        camera cannot see behind the furniture comes to the arm at\n"
+    "                                                        the file's robot.q (box default: the room inside its walls\n"
+    "                                                        by 5 cm, from the floor; V default 0.25 m/s); exit 3 when\n"
+    "                                                        it is within the protective distance (move the camera)\n"
     "FILE: seed, rate_hz, duration_s, camera_id, room, boxes, camera (eye + target or pose), intrinsics, sensor,\n"
     "robot (model, q, visible, tool_radius, tcp), people (path, speed, start_time, height, reach, ...);\n"
     "example: config/scenes/walk_in.yaml. Replay a dump through libfreenect: fakenect DIR pbd launch ...",
@@ -36,8 +43,9 @@ int run_scene(const pbd::cli::Args& all) {
   pbd::inspect::Target target;
   if (!pbd::cli::fw::target_options(reg, all, target, args, rc)) return rc;
   std::string file, out;
-  bool publish = false, pose = false, background = false;
-  double duration = -1;
+  bool publish = false, pose = false, background = false, unobserved = false;
+  double duration = -1, max_speed = 0.25;
+  std::vector<double> space;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "-o" || a == "--output") {
@@ -55,6 +63,30 @@ int run_scene(const pbd::cli::Args& all) {
       pose = true;
     } else if (a == "--background") {
       background = true;
+    } else if (a == "--unobserved") {
+      unobserved = true;
+    } else if (a == "--robot-max-speed") {
+      auto v = pbd::cli::fw::value(reg, args, i, rc);
+      if (!v) return rc;
+      if (!pbd::cli::fw::to_double(*v, max_speed) || !(max_speed > 0))
+        return pbd::cli::usage_error(reg, "--robot-max-speed needs a positive speed [m/s], got " + *v);
+    } else if (a == "--monitored-space") {
+      auto v = pbd::cli::fw::value(reg, args, i, rc);
+      if (!v) return rc;
+      space.clear();
+      std::string item;
+      for (size_t k = 0; k <= v->size(); ++k) {
+        if (k == v->size() || (*v)[k] == ',') {
+          double x = 0;
+          if (!pbd::cli::fw::to_double(item, x)) return pbd::cli::usage_error(reg, "--monitored-space: not a number: '" + item + "'");
+          space.push_back(x);
+          item.clear();
+        } else {
+          item += (*v)[k];
+        }
+      }
+      if (space.size() != 6)
+        return pbd::cli::usage_error(reg, "--monitored-space needs 6 numbers X0,X1,Y0,Y1,Z0,Z1, got " + std::to_string(space.size()));
     } else if (!a.empty() && a[0] == '-') {
       return pbd::cli::usage_error(reg, "unknown option " + a);
     } else if (file.empty()) {
@@ -64,8 +96,8 @@ int run_scene(const pbd::cli::Args& all) {
     }
   }
   if (file.empty()) return pbd::cli::usage_error(reg, "no scene file");
-  if (static_cast<int>(!out.empty()) + static_cast<int>(publish) + static_cast<int>(pose) != 1)
-    return pbd::cli::usage_error(reg, "give exactly one of -o DIR, --publish, --camera-pose");
+  if (static_cast<int>(!out.empty()) + static_cast<int>(publish) + static_cast<int>(pose) + static_cast<int>(unobserved) != 1)
+    return pbd::cli::usage_error(reg, "give exactly one of -o DIR, --publish, --camera-pose, --unobserved");
 
   if (background && out.empty()) return pbd::cli::usage_error(reg, "--background writes a dump: give -o DIR");
   pbd::scene::SceneFile f = pbd::scene::load_scene_file(file);   // errors: file, line, key (exit 1)
@@ -80,6 +112,41 @@ int run_scene(const pbd::cli::Args& all) {
     const auto p = pbd::scene::camera_pose(f.scene);
     std::printf("camera_pose: [%.6f, %.6f, %.6f, %.6f, %.6f, %.6f]\n", p[0], p[1], p[2], p[3], p[4], p[5]);
     return 0;
+  }
+  if (unobserved) {   // the background of the empty workcell without the arm (as a background_dump), the report at robot.q
+    pbd::safety::MonitorConfig c;
+    c.intrinsics = f.scene.sensor.intrinsics;
+    c.camera_to_base = f.scene.sensor.camera_to_base;
+    c.model = f.scene.robot.model;
+    c.filter.max_range = f.scene.sensor.max_range;
+    c.sensor.calibration_residual = 0.01;
+    c.separation.robot_max_speed = max_speed;
+    c.separation.deceleration = 0.5;
+    const auto& room = f.scene.room;
+    c.monitored_space = space.empty() ? pbd::safety::Box{room.min[0] + 0.05, room.max[0] - 0.05, room.min[1] + 0.05,
+                                                         room.max[1] - 0.05, room.min[2], room.max[2] - 0.05}
+                                      : pbd::safety::Box{space[0], space[1], space[2], space[3], space[4], space[5]};
+    pbd::safety::SafetyMonitor m(c);   // throws naming the field (exit 1)
+    pbd::scene::Scene empty = f.scene;
+    empty.people.clear();
+    empty.objects.clear();
+    empty.robot.visible = false;
+    pbd::scene::Renderer r(empty.sensor);
+    std::vector<std::uint16_t> img(static_cast<size_t>(empty.sensor.width * empty.sensor.height));
+    for (int k = 0; k < 10; ++k) {
+      r.render(empty, 0, f.seed, static_cast<std::uint64_t>(k + 1), img.data());
+      pbd::safety::DepthImageView v;
+      v.data = img.data();
+      v.width = empty.sensor.width;
+      v.height = empty.sensor.height;
+      m.add_empty_frame(v);
+    }
+    m.finish_background();
+    const pbd::safety::UnobservedReport rep = m.unobserved_report(f.scene.robot.q);
+    const pbd::safety::Box& b = c.monitored_space;
+    std::printf("monitored_space: [%.3f, %.3f, %.3f, %.3f, %.3f, %.3f]\n%s\n", b.x_min, b.x_max, b.y_min, b.y_max, b.z_min, b.z_max,
+                rep.text);
+    return rep.within_protective ? 3 : 0;
   }
   if (!out.empty()) {
     pbd::scene::Renderer r(f.scene.sensor);
