@@ -297,3 +297,66 @@ TEST(Unobserved, TheLabScenesSetupReports) {
     EXPECT_EQ(rep.within_protective, k.within) << rep.text;
   }
 }
+
+// Why the arm's own shadow is not counted (measured): the space hidden behind the self-filtered arm points begins at
+// the arm's surface, so beyond the self-filter volume (capsule + self_filter_margin + noise) its nearest point is a few
+// centimetres from the arm, below C: counted, it would make v_max 0 — the arm would stop itself at every pose. Over 12
+// seeded random poses, with the room as the monitored space: the nearest point of the arm's shadow outside the
+// self-filter volume (sampled at 1 cm along the ray of every other arm pixel, up to the background or the box's exit)
+// is asserted below C at every pose, and v_max there 0.
+TEST(Unobserved, TheArmsOwnShadowWouldStopTheArmAtEveryPose) {
+  scene::Scene s = workcell();
+  scene::Renderer r(s.sensor);
+  MonitorConfig cfg = monitor_config(s);
+  cfg.monitored_space = kRoomInside;
+  SafetyMonitor m(cfg);
+  learn_background(m, r, s, 61);
+  const auto& T = s.sensor.camera_to_base;
+  const ur::Arm& arm = ur::arm(ur::Model::UR10);
+  std::mt19937_64 rng(62);
+  double worst = 0;
+  for (int k = 0; k < 12; ++k) {
+    s.robot.q = random_pose(rng);
+    const auto img = r.render(s, 0, 63, k + 1);
+    scene::Scene hidden = s;
+    hidden.robot.visible = false;
+    const auto bg = r.render(hidden, 0, 63, k + 1);
+    DepthImageView v;
+    v.data = img.data();
+    v.seq = k + 1;
+    v.stamp_ns = ns(k * kPeriod);
+    m.process(v, at(s.robot.q, k * kPeriod), ns(k * kPeriod));
+    const auto& labels = m.last_labels();
+    const auto caps = ur::link_capsules(arm, s.robot.q);
+    double nearest = INFINITY;
+    int arm_px = 0;
+    for (int px = 0; px < kDepthPixels; px += 2) {
+      if (labels[px] != 2) continue;
+      ++arm_px;
+      const double za = raw_to_metres(img[px]), zb = raw_to_metres(bg[px]);
+      const int u = px % kDepthWidth, w = px / kDepthWidth;
+      const double rx = (u - cfg.intrinsics.cx) / cfg.intrinsics.fx, ry = (w - cfg.intrinsics.cy) / cfg.intrinsics.fy;
+      const ur::Vec3 d{T.R[0][0] * rx + T.R[0][1] * ry + T.R[0][2], T.R[1][0] * rx + T.R[1][1] * ry + T.R[1][2],
+                       T.R[2][0] * rx + T.R[2][1] * ry + T.R[2][2]};
+      const double margin = cfg.filter.self_filter_margin + cfg.filter.noise_sigmas * depth_noise_sigma(za);
+      const double end = zb > 0 ? zb : cfg.filter.max_range;
+      for (double z = za; z < end; z += 0.01) {
+        const ur::Vec3 p{T.p[0] + z * d[0], T.p[1] + z * d[1], T.p[2] + z * d[2]};
+        if (!kRoomInside.contains(p)) break;
+        double dist = INFINITY;
+        for (const auto& c : caps) dist = std::min(dist, point_segment(p, c.a, c.b) - c.radius);
+        if (dist <= margin) continue;   // inside the self-filter volume: the arm
+        nearest = std::min(nearest, dist);
+        break;   // the ray's first point outside is its nearest to the arm (within 1 cm)
+      }
+    }
+    ASSERT_GT(arm_px, 100) << "pose " << k << ": the arm is not in view";
+    std::printf("pose %d: %d arm pixels (every other), the arm's shadow outside the self-filter volume begins %.3f m from the arm\n",
+                k, arm_px, nearest);
+    EXPECT_LT(nearest, cfg.separation.intrusion_distance) << "pose " << k;
+    EXPECT_EQ(m.separation().max_speed(nearest, cfg.sensor.calibration_residual), 0.0) << "pose " << k;
+    worst = std::max(worst, nearest);
+  }
+  std::printf("the arm's own shadow, counted, would begin at most %.3f m from the arm (C = %.2f m): v_max 0 at every pose\n", worst,
+              cfg.separation.intrusion_distance);
+}
