@@ -429,6 +429,12 @@ void SafetyMonitor::build_static_cells() {
       static_cells_.push_back(sc);
     }
   }
+  // Nearest the shoulder first: the per-frame loop then finds the limiting cell early and prunes the rest by the
+  // arm's bounding sphere.
+  const Vec3 shoulder{0, 0, arm_->dh.d[0]};
+  std::sort(static_cells_.begin(), static_cells_.end(), [&](const StaticCell& a, const StaticCell& b) {
+    return point_segment_sq(shoulder, a.near, a.far) < point_segment_sq(shoulder, b.near, b.far);
+  });
 }
 
 UnobservedReport SafetyMonitor::unobserved_report(const ur::Vec6& q) const noexcept {

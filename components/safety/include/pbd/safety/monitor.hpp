@@ -4,7 +4,8 @@
 // self-filter (link capsules from forward kinematics of the current joint positions, inflated by a margin,
 // so the arm never triggers a stop) -> cells of cell_size x cell_size pixels; each cell is the segment of
 // its ray from the nearest foreground point to the background behind it (space hidden behind a foreground
-// object counts as occupied) -> the smallest distance between those segments and the arm's capsules ->
+// object counts as occupied), and, with a monitored_space, the precomputed cells of space the camera cannot
+// see behind the background (furniture) inside it -> the smallest distance between those segments and the arm's capsules ->
 // v_max from the separation formula with v_r the arm's speed toward the person -> zone (hysteresis, dwell)
 // and speed scale (immediate decrease, ramped increase) -> SafetyResult.
 //
