@@ -782,8 +782,9 @@ const SafetyResult& SafetyMonitor::process(const DepthImageView& frame, const Ro
       const double zd = sensor_uncertainty(cfg_.sensor, c.z_near, half_diag * c.z_far);
       // Lower bound on this cell's distance: its segment to the arm's bounding sphere.
       const double lb = std::sqrt(point_segment_sq(centre, pn, pf)) - bound;
-      // Beyond reach_distance v_max grows with distance - Z_d, so such a cell cannot limit more.
-      if (lb - zd > best.effective && lb > cfg_.separation.reach_distance) continue;
+      // Beyond reach_distance v_max grows with distance - Z_d, so such a cell cannot limit more; once some cell
+      // gives v_max 0, a cell can only win with a smaller distance - Z_d.
+      if (lb - zd > best.effective && (lb > cfg_.separation.reach_distance || best_vmax <= 0)) continue;
       double cell_d = kInf, s_best = 0, t_best = 0;
       int k_best = -1;
       for (int k = 0; k < n_capsules_; ++k) {
@@ -814,7 +815,7 @@ const SafetyResult& SafetyMonitor::process(const DepthImageView& frame, const Ro
   // Unobserved space behind the background (precomputed): the same distance test, decided like a cell.
   for (const StaticCell& c : static_cells_) {
     const double lb = std::sqrt(point_segment_sq(centre, c.near, c.far)) - bound;
-    if (lb - c.z_d > best.effective && lb > cfg_.separation.reach_distance) continue;
+    if (lb - c.z_d > best.effective && (lb > cfg_.separation.reach_distance || best_vmax <= 0)) continue;
     double cell_d = kInf, s_best = 0, t_best = 0;
     int k_best = -1;
     for (int k = 0; k < n_capsules_; ++k) {
