@@ -381,7 +381,7 @@ void SafetyMonitor::finish_background() {
 }
 
 // Unobserved space: per pixel whose background is known away from the arm, the part of its ray inside
-// monitored_space from just behind the background (its depth + the foreground margin: the surface itself,
+// monitored_space from just behind the background (its farthest reading + the foreground margin: the surface itself,
 // within its noise, is seen) to where the ray leaves the box; grouped in cell_size^2 cells like the
 // foreground (the cell's centre ray from the nearest start to the farthest end, at least min_cell_pixels).
 // Pixels that were only ever seen next to / on the arm (its base) are the arm's shadow, not counted here;
@@ -404,7 +404,10 @@ void SafetyMonitor::build_static_cells() {
       const Vec3 d{R[0][0] * rx + R[0][1] * ry + R[0][2], R[1][0] * rx + R[1][1] * ry + R[1][2], R[2][0] * rx + R[2][1] * ry + R[2][2]};
       double zin = 0, zout = 0;
       if (!ray_box(t, d, box, zin, zout)) continue;
-      const double zb = far_[i];
+      // From the farthest reading any learning frame gave: the space before it was seen (empty) at least once, so
+      // an arm edge point that escaped the self-filter in one frame and pulled the mean nearer makes no phantom
+      // surface with a shadow (static furniture gives the same reading in every frame: farthest = mean + noise).
+      const double zb = std::max(static_cast<double>(far_[i]), static_cast<double>(bg_max_[i]));
       const double start = std::max(zin, zb + f.foreground_margin + f.noise_sigmas * depth_noise_sigma(zb) + depth_resolution(zb, cfg_.unit));
       if (!(zout > start)) continue;
       Cell& c = acc[static_cast<std::size_t>(v / cs) * cells_x_ + u / cs];
