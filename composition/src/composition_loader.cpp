@@ -5,6 +5,7 @@
 
 #include "qos_profiles.hpp"
 
+#include <fastrtps/config.h>
 #include <yaml-cpp/yaml.h>
 
 #include <arpa/inet.h>
@@ -166,6 +167,7 @@ private:
   std::map<std::string, SourceRef> qos_refs_;   // component.port → where its QoS profile was given
   size_t c_index_ = 0;                   // index (in Composition::processes) of the process being read
   bool have_qos_file_ = false;
+  YAML::Node discovery_node_;            // where dds.discovery was written (security refuses `server`)
 
   SourceRef ref(const YAML::Node& n, const std::string& key) const {
     SourceRef r;
@@ -369,6 +371,7 @@ void Loader::read_dds(const Entry& e, Composition& c, std::map<std::string, YAML
       int64_t v = 0;
       if (get_int(d, key, 0, 232, v)) c.dds.domain = static_cast<int>(v);
     } else if (d.key == "discovery") {
+      discovery_node_ = at(d);
       std::string s;
       if (get_string(d, key, s)) {
         if (s == "multicast") c.dds.discovery = DiscoveryMode::Multicast;
@@ -553,6 +556,17 @@ void Loader::check_security(Composition& c, const YAML::Node& root) {
   (void)root;
   SecuritySpec& s = c.security;
   if (!s.enabled) return;
+  if (c.dds.discovery == DiscoveryMode::Server) {
+    // Fast DDS 2.9 has no secure discovery server (Fast DDS 2.10 added it): `fastdds discovery` given an
+    // identity authenticates, takes a GUID prefix derived from its certificate (not the one clients are
+    // configured with) and relays no endpoint between authenticated clients (docs/security.md).
+    error(discovery_node_, "dds.discovery",
+          "`server` cannot be used with `security:` (line " + std::to_string(s.where.line) + "): Fast DDS " +
+              FASTRTPS_VERSION_STR + " has no secure discovery server (it came with Fast DDS 2.10), so the "
+              "server would relay nothing between the lab's authenticated participants; use `discovery: unicast` "
+              "(no multicast needed, every machine's address is in `machines:`) or `multicast` "
+              "(docs/security.md, \"The discovery server\")");
+  }
   for (const auto& [proc, g] : s.grants) {
     const ProcessSpec* p = c.process(proc);
     if (!p) {

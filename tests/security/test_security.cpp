@@ -213,6 +213,41 @@ TEST(SecurityKeys, TheLoaderNamesBadSecurityKeys) {
   EXPECT_FALSE(pbd::load_composition_text(base + "security: { enabled: false, keystore: k }\n", "ok.yaml").security.enabled);
 }
 
+TEST(SecurityKeys, TheDiscoveryServerIsRefusedWithSecurityNamingTheLine) {
+  // Fast DDS 2.9 has no secure discovery server (docs/security.md): the loader refuses the pair, naming
+  // the file, the line of `discovery: server` and the key, and says what to use instead.
+  register_types();
+  auto text = [](const std::string& discovery, const std::string& security) {
+    return "name: x\n"
+           "dds:\n"
+           "  domain: 158\n"
+           "  discovery: " + discovery + "\n" +
+           security +
+           "machines: { m: { address: 127.0.0.1 } }\n"
+           "processes:\n"
+           "  - name: a\n"
+           "    machine: m\n"
+           "    components: [ { type: sec_bridge } ]\n";
+  };
+  try {
+    pbd::load_composition_text(text("server", "security: { keystore: k }\n"), "lab.yaml");
+    ADD_FAILURE() << "discovery: server with security was accepted";
+  } catch (const pbd::CompositionError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lab.yaml:4"), std::string::npos) << what;   // the line of `discovery: server`
+    EXPECT_NE(what.find("key `dds.discovery`: `server` cannot be used with `security:` (line 5)"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("no secure discovery server"), std::string::npos) << what;
+    EXPECT_NE(what.find("use `discovery: unicast`"), std::string::npos) << what;
+  }
+  // Without security the server is fine, and so is security with unicast or multicast discovery.
+  const auto off = pbd::load_composition_text(text("server", "security: { enabled: false, keystore: k }\n"), "ok.yaml");
+  EXPECT_EQ(off.dds.discovery, pbd::DiscoveryMode::Server);
+  EXPECT_FALSE(off.security.enabled);
+  EXPECT_TRUE(pbd::load_composition_text(text("unicast", "security: { keystore: k }\n"), "ok.yaml").security.enabled);
+  EXPECT_TRUE(pbd::load_composition_text(text("multicast", "security: { keystore: k }\n"), "ok.yaml").security.enabled);
+}
+
 // ---- over DDS ------------------------------------------------------------------------------------------
 
 /// A participant of the composition with `identity` ("" = none: no security at all).
