@@ -3,7 +3,7 @@
 file(GLOB PBD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pbd/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/pbd/learn/*.cpp)
 add_executable(pbd ${PBD_CLI_SOURCES})
 target_include_directories(pbd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pbd)
-target_link_libraries(pbd PRIVATE pbd::seds yaml-cpp pbd::warnings)
+target_link_libraries(pbd PRIVATE pbd::seds pbd::experiment yaml-cpp pbd::warnings)
 if(PBD_WITH_FRAMEWORK)
   file(GLOB PBD_CLI_FRAMEWORK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pbd/framework/*.cpp)
   target_sources(pbd PRIVATE ${PBD_CLI_FRAMEWORK_SOURCES})

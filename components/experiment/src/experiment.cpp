@@ -805,7 +805,7 @@ const std::vector<MetricInfo>& known_metrics() {
       {"train_vrmse", true, "velocity RMSE on the training demos [unit/s]"},
       {"train_sea", true, "mean swept error area on the training demos [unit^2]"},
       {"train_reached", false, "fraction of training reproductions that reach the target in time [0..1]"},
-      {"k", true, "the number of Gaussians used"},
+      {"k_used", true, "the number of Gaussians used (mean over folds)"},
       {"seconds", true, "training time of the cell (preprocessing + EM + SEDS, all folds) [s, CPU of its threads]"},
       {"evaluations", true, "cost evaluations of the optimiser"},
       {"stability_margin", true, "max_k lambda_max of the stability matrix (< 0: stable)"},
@@ -880,7 +880,11 @@ seds::DemoSet load_motion(const Dataset& d, const std::string& motion) {
     return s;
   }
   const std::string ext = d.kind == DatasetKind::Lasa ? ".mat" : ".csv";
-  return seds::load_demos({(fs::path(d.path) / (motion + ext)).string()});
+  seds::DemoSet s = seds::load_demos({(fs::path(d.path) / (motion + ext)).string()});
+  if (d.kind == DatasetKind::HelloWorld) s.units = "cm";  // as pbd bench gives them
+  else if (d.kind == DatasetKind::Lair) s.units = "px";
+  else if (d.kind == DatasetKind::Lasa) s.units = "mm";
+  return s;
 }
 
 std::string fnv1a_hex(const std::string& bytes) {
