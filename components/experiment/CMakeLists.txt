@@ -1,6 +1,6 @@
 # pbd::experiment — experiment files (issue 12): the YAML experiment's parsing and validation (every error names
 # file, line and key) and its expansion into cells keyed by a hash. DDS-free: only the learning core and yaml-cpp.
-add_library(pbd_experiment SHARED src/experiment.cpp src/runner.cpp)
+add_library(pbd_experiment SHARED src/experiment.cpp src/runner.cpp src/report.cpp)
 add_library(pbd::experiment ALIAS pbd_experiment)
 set_target_properties(pbd_experiment PROPERTIES EXPORT_NAME experiment OUTPUT_NAME pbd_experiment)
 target_include_directories(pbd_experiment PUBLIC

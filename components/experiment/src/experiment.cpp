@@ -806,7 +806,7 @@ const std::vector<MetricInfo>& known_metrics() {
       {"train_sea", true, "mean swept error area on the training demos [unit^2]"},
       {"train_reached", false, "fraction of training reproductions that reach the target in time [0..1]"},
       {"k_used", true, "the number of Gaussians used (mean over folds)"},
-      {"seconds", true, "training time of the cell (preprocessing + EM + SEDS, all folds) [s, CPU of its threads]"},
+      {"seconds", true, "wall-clock training time of the cell (preprocessing + EM + SEDS, all folds) [s]"},
       {"evaluations", true, "cost evaluations of the optimiser"},
       {"stability_margin", true, "max_k lambda_max of the stability matrix (< 0: stable)"},
   };

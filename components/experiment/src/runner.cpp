@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -419,7 +420,11 @@ std::vector<CellResult> run_local(const Experiment& e, const RunOptions& o, cons
         if (::getppid() != parent) ::_exit(4);  // the run died before prctl
         try {
           const char* crash = std::getenv("PBD_EXPERIMENT_TEST_CRASH_MOTION");  // test hook: a crashing worker
-          if (crash && e.cells[static_cast<size_t>(cell)].motion == crash) std::abort();
+          if (crash && e.cells[static_cast<size_t>(cell)].motion == crash) {
+            const rlimit no_core{0, 0};
+            ::setrlimit(RLIMIT_CORE, &no_core);  // no core file from the test's crash
+            std::abort();
+          }
           CellResult r = run_cell(e, e.cells[static_cast<size_t>(cell)]);
           r.hash = hash;
           write_atomically(p, to_json_line(r) + "\n");
