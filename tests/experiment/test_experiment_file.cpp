@@ -301,10 +301,37 @@ TEST(ExperimentFile, TheShippedExperimentsAreValid) {
     if (f.path().extension() != ".yaml") continue;
     SCOPED_TRACE(f.path().string());
     LoadOptions syntax;
-    syntax.check_data = false;  // the shipped CSV folders are the user's (not in tests)
+    syntax.check_data = false;  // the shipped CSV folders are not used by tests (their motions are not listed then)
     const Experiment e = load_experiment(f.path().string(), syntax);
-    EXPECT_FALSE(e.cells.empty());
+    EXPECT_FALSE(e.settings.empty());
     ++n;
   }
   EXPECT_GE(n, 1);
+}
+
+TEST(ExperimentFile, ADatasetMayHaveItsOwnProtocolAndPathsTakeVariables) {
+  TempDir dir;
+  fs::create_directories(dir.path / "d");
+  write(dir.path / "d" / "m.csv", "t,x\n0,1\n0.1,0.5\n0.2,0\n");
+  ::setenv("PBD_EXPERIMENT_TEST_DIR", dir.path.c_str(), 1);
+  const Experiment e = parse_experiment(
+      "datasets:\n"
+      "  - { kind: csv, path: '${PBD_EXPERIMENT_TEST_DIR}/d', protocol: all }\n"
+      "  - { kind: csv, name: two, path: '${PBD_EXPERIMENT_NOT_SET_ANYWHERE:-" + dir.path.string() + "}/d' }\n"
+      "  - { kind: synthetic, shapes: [line], demos: 5 }\n"
+      "protocol: split 3/2\n",
+      "v.yaml");
+  ::unsetenv("PBD_EXPERIMENT_TEST_DIR");
+  ASSERT_EQ(e.datasets.size(), 3u);
+  EXPECT_EQ(fs::path(e.datasets[0].path), (dir.path / "d").lexically_normal());
+  EXPECT_EQ(e.datasets[1].path, e.datasets[0].path);
+  EXPECT_EQ(e.datasets[0].protocol.kind, ProtocolKind::All);
+  EXPECT_EQ(e.datasets[2].protocol.kind, ProtocolKind::Split);
+  EXPECT_NE(e.cells[0].hash, e.cells[1].hash) << "the protocol is in the key";
+  const ExperimentError err = error_of("datasets:\n  - { kind: csv, path: '${PBD_EXPERIMENT_NOT_SET_ANYWHERE}/d' }\nprotocol: all\n");
+  EXPECT_EQ(err.line, 2);
+  EXPECT_EQ(err.key, "datasets[0].path");
+  EXPECT_NE(std::string(err.what()).find("is not set"), std::string::npos) << err.what();
+  const ExperimentError bad = error_of("datasets:\n  - { kind: synthetic, shapes: [line], protocol: split 9 }\nprotocol: all\n");
+  EXPECT_EQ(bad.key, "datasets[0].protocol");
 }

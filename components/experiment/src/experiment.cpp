@@ -348,6 +348,8 @@ private:
 
   void read_dataset(Experiment& ex, const YAML::Node& node, const std::string& key);
   void read_protocol(Experiment& ex, const Entry& e);
+  Protocol parse_protocol_text(const Entry& e, const std::string& key);
+  std::string expand(const std::string& text, const YAML::Node& n, const std::string& key);
   void read_settings(Experiment& ex, const Entry& e, const char* section, std::map<std::string, int>& lines);
   void read_sweep(Experiment& ex, const YAML::Node* grid, const YAML::Node* list, const YAML::Node* exclude,
                   const std::map<std::string, int>& fixed_lines);
@@ -359,7 +361,7 @@ private:
 void Loader::read_dataset(Experiment& ex, const YAML::Node& node, const std::string& key) {
   static const std::vector<std::string> allowed = {"name", "kind", "path", "motions", "shapes", "dim", "demos",
                                                    "points", "rate_hz", "noise", "start_spread", "length_jitter",
-                                                   "units_scale", "units", "seed", "dataset_defaults"};
+                                                   "units_scale", "units", "seed", "dataset_defaults", "protocol"};
   const auto es = entries(node, key, allowed);
   if (!node.IsMap()) fail(node, key, "expected a map (kind, path, ...), got " + kind_of(node));
   Dataset d;
@@ -385,13 +387,16 @@ void Loader::read_dataset(Experiment& ex, const YAML::Node& node, const std::str
   for (const auto& e : es) {
     const std::string k = key + "." + e.key;
     const bool synth_only = e.key != "name" && e.key != "kind" && e.key != "path" && e.key != "motions" &&
-                            e.key != "dataset_defaults";
+                            e.key != "dataset_defaults" && e.key != "protocol";
     if (synth_only && !synth) fail(e.key_node, k, "only for kind: synthetic (this dataset is " + std::string(to_string(d.kind)) + ")");
     auto& s = d.synthetic;
     if (e.key == "name") d.name = scalar(e, k);
-    else if (e.key == "path") {
+    else if (e.key == "protocol") {
+      d.protocol = parse_protocol_text(e, k);
+      d.own_protocol = true;
+    } else if (e.key == "path") {
       if (synth) fail(e.key_node, k, "a synthetic dataset has no path (its motions are `shapes:`)");
-      const fs::path p(scalar(e, k));
+      const fs::path p(expand(scalar(e, k), at(e), k));
       d.path = (p.is_absolute() ? p : base_ / p).lexically_normal().string();
       path_node = &e.value;
     } else if (e.key == "motions") {
@@ -466,8 +471,33 @@ void Loader::read_dataset(Experiment& ex, const YAML::Node& node, const std::str
   ex.datasets.push_back(std::move(d));
 }
 
-void Loader::read_protocol(Experiment& ex, const Entry& e) {
-  const std::string v = lower(scalar(e, "protocol"));
+void Loader::read_protocol(Experiment& ex, const Entry& e) { ex.protocol = parse_protocol_text(e, "protocol"); }
+
+std::string Loader::expand(const std::string& text, const YAML::Node& n, const std::string& key) {
+  std::string out;
+  for (size_t i = 0; i < text.size();) {
+    if (text.compare(i, 2, "${") != 0) {
+      out += text[i++];
+      continue;
+    }
+    const size_t close = text.find('}', i);
+    if (close == std::string::npos) fail(n, key, "unclosed `${` in '" + text + "'");
+    const std::string inner = text.substr(i + 2, close - i - 2);
+    const size_t dflt = inner.find(":-");
+    const std::string name = inner.substr(0, dflt);
+    if (name.empty() || name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
+      fail(n, key, "`${" + inner + "}`: not a variable name");
+    const char* v = std::getenv(name.c_str());
+    if (v && *v) out += v;
+    else if (dflt != std::string::npos) out += inner.substr(dflt + 2);
+    else fail(n, key, "`${" + name + "}` is not set (give a default: ${" + name + ":-DIR})");
+    i = close + 1;
+  }
+  return out;
+}
+
+Protocol Loader::parse_protocol_text(const Entry& e, const std::string& key) {
+  const std::string v = lower(scalar(e, key));
   Protocol p;
   if (v == "all") p.kind = ProtocolKind::All;
   else if (v == "leave-one-demo-out" || v == "leave_one_demo_out" || v == "loo") p.kind = ProtocolKind::LeaveOneDemoOut;
@@ -481,12 +511,12 @@ void Loader::read_protocol(Experiment& ex, const Entry& e) {
       p.train = static_cast<int>(to_integer(rest.substr(0, slash), 1, 100000));
       p.test = static_cast<int>(to_integer(rest.substr(slash + 1), 1, 100000));
     } catch (const Error&) {
-      fail(at(e), "protocol", "'" + e.value.Scalar() + "': expected split N/M with N, M >= 1 (e.g. split 4/3)");
+      fail(at(e), key, "'" + e.value.Scalar() + "': expected split N/M with N, M >= 1 (e.g. split 4/3)");
     }
   } else {
-    fail(at(e), "protocol", "unknown protocol '" + e.value.Scalar() + "' (all, split N/M, leave-one-demo-out)");
+    fail(at(e), key, "unknown protocol '" + e.value.Scalar() + "' (all, split N/M, leave-one-demo-out)");
   }
-  ex.protocol = p;
+  return p;
 }
 
 void Loader::read_settings(Experiment& ex, const Entry& e, const char* section, std::map<std::string, int>& lines) {
@@ -704,19 +734,24 @@ Experiment Loader::run(const std::string& text) {
   if (!datasets->IsSequence()) fail(*datasets, "datasets", "expected a list of datasets, got " + kind_of(*datasets));
   if (datasets->size() == 0) fail(*datasets, "datasets", "the list is empty");
   for (size_t i = 0; i < datasets->size(); ++i) read_dataset(ex, (*datasets)[i], "datasets[" + std::to_string(i) + "]");
-  if (!have_protocol) fail(root, "protocol", "missing (all, split N/M or leave-one-demo-out)");
+  bool every_own = true;
+  for (auto& d : ex.datasets) {
+    if (!d.own_protocol) d.protocol = ex.protocol;
+    every_own = every_own && d.own_protocol;
+  }
+  if (!have_protocol && !every_own) fail(root, "protocol", "missing (all, split N/M or leave-one-demo-out)");
   if (ex.metrics.empty()) ex.metrics = {"test_vrmse", "test_sea", "test_reached", "seconds"};
   read_sweep(ex, grid, list, exclude, fixed_lines);
   for (size_t d = 0; d < ex.datasets.size(); ++d) {
     const Dataset& ds = ex.datasets[d];
-    if (ds.motions.empty())
+    if (ds.motions.empty() && (options_.check_data || ds.kind == DatasetKind::Synthetic))
       fail(ds.line, "datasets[" + std::to_string(d) + "]", "no motions (an empty folder, or no `motions:` with check_data off)");
-    if (ex.protocol.kind == ProtocolKind::Split && ds.kind == DatasetKind::Synthetic &&
-        ds.synthetic.n_demos < ex.protocol.train + ex.protocol.test)
+    if (ds.protocol.kind == ProtocolKind::Split && ds.kind == DatasetKind::Synthetic &&
+        ds.synthetic.n_demos < ds.protocol.train + ds.protocol.test)
       fail(ds.line, "datasets[" + std::to_string(d) + "].demos",
-           std::to_string(ds.synthetic.n_demos) + " demos per motion, the protocol " + to_string(ex.protocol) +
-               " needs " + std::to_string(ex.protocol.train + ex.protocol.test));
-    if (ex.protocol.kind == ProtocolKind::LeaveOneDemoOut && ds.kind == DatasetKind::Synthetic && ds.synthetic.n_demos < 2)
+           std::to_string(ds.synthetic.n_demos) + " demos per motion, the protocol " + to_string(ds.protocol) +
+               " needs " + std::to_string(ds.protocol.train + ds.protocol.test));
+    if (ds.protocol.kind == ProtocolKind::LeaveOneDemoOut && ds.kind == DatasetKind::Synthetic && ds.synthetic.n_demos < 2)
       fail(ds.line, "datasets[" + std::to_string(d) + "].demos", "leave-one-demo-out needs at least 2 demos per motion");
     for (const auto& m : ds.motions)
       for (size_t s = 0; s < ex.settings.size(); ++s) {
@@ -745,7 +780,7 @@ Experiment Loader::run(const std::string& text) {
     }
     k << "dataset.defaults=" << (ds.dataset_defaults ? 1 : 0) << "\n";
     k << "motion=" << c.motion << "\n";
-    k << "protocol=" << to_string(ex.protocol) << "\n";
+    k << "protocol=" << to_string(ds.protocol) << "\n";
     std::map<std::string, std::string> all = ex.fixed;
     for (const auto& [n, v] : ex.settings[c.setting].values) all[n] = v;
     for (const auto& [n, v] : all) k << "setting." << n << "=" << v << "\n";
@@ -905,7 +940,10 @@ std::string describe(const Experiment& e) {
     const auto& d = e.datasets[i];
     o << (i ? "; " : "") << d.name << " (" << to_string(d.kind) << ", " << d.motions.size() << " motions)";
   }
-  o << "; protocol " << to_string(e.protocol) << "; ";
+  o << "; protocol " << to_string(e.protocol);
+  for (const auto& d : e.datasets)
+    if (to_string(d.protocol) != to_string(e.protocol)) o << " (" << d.name << ": " << to_string(d.protocol) << ")";
+  o << "; ";
   if (e.swept.empty()) o << "no swept settings";
   else o << "swept: " << join(e.swept);
   o << "; " << e.settings.size() << " settings, " << e.cells.size() << " cells";

@@ -150,7 +150,7 @@ CellResult run_cell(const Experiment& e, const Cell& cell) {
     const seds::TrainConfig config = cell_config(e, cell);
     const seds::DemoSet all = load_motion(e.datasets[static_cast<size_t>(cell.dataset)], cell.motion);
     const int n = static_cast<int>(all.demos.size());
-    const Protocol& p = e.protocol;
+    const Protocol& p = e.datasets[static_cast<size_t>(cell.dataset)].protocol;
     // The folds: (training demos, test demos); "all": the training demos are the test demos.
     std::vector<std::pair<std::vector<int>, std::vector<int>>> folds;
     if (p.kind == ProtocolKind::All) {

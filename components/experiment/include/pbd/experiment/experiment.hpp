@@ -43,17 +43,6 @@ enum class DatasetKind {
 /// "csv", "helloworld", "lair", "lasa", "synthetic".
 const char* to_string(DatasetKind kind);
 
-/// One entry of `datasets:`.
-struct Dataset {
-  std::string name;                    ///< unique in the file; defaults to the kind (or the folder's name)
-  DatasetKind kind = DatasetKind::Csv;
-  std::string path;                    ///< the folder, resolved against the experiment file's folder (not Synthetic)
-  std::vector<std::string> motions;    ///< the motions used, sorted (files' stems; synthetic: shape names)
-  seds::SyntheticOptions synthetic;    ///< Synthetic: the generator options (shape set per motion)
-  bool dataset_defaults = true;        ///< apply seds::with_dataset_defaults before the file's preprocessing
-  int line = 0;                        ///< where it was given
-};
-
 /// Which demos train and which evaluate.
 enum class ProtocolKind {
   All,            ///< every demo trains and evaluates
@@ -67,6 +56,20 @@ struct Protocol {
 };
 /// "all", "split N/M", "leave-one-demo-out".
 std::string to_string(const Protocol& p);
+
+/// One entry of `datasets:`.
+struct Dataset {
+  std::string name;                    ///< unique in the file; defaults to the kind (or the folder's name)
+  DatasetKind kind = DatasetKind::Csv;
+  std::string path;                    ///< the folder, resolved against the experiment file's folder (not Synthetic);
+                                       ///< `${NAME}` and `${NAME:-default}` are replaced from the environment
+  std::vector<std::string> motions;    ///< the motions used, sorted (files' stems; synthetic: shape names)
+  seds::SyntheticOptions synthetic;    ///< Synthetic: the generator options (shape set per motion)
+  bool dataset_defaults = true;        ///< apply seds::with_dataset_defaults before the file's preprocessing
+  Protocol protocol;                   ///< its own `protocol:`, else the experiment's
+  bool own_protocol = false;           ///< `protocol:` was given in this dataset
+  int line = 0;                        ///< where it was given
+};
 
 /// How a metric is summarised over the cells of one setting.
 enum class Aggregate { Mean, Median, Worst, PerMotion };
@@ -120,7 +123,7 @@ struct Experiment {
   std::string name;                    ///< `name:` (default: the file's stem)
   std::string description;             ///< `description:` (optional)
   std::vector<Dataset> datasets;
-  Protocol protocol;
+  Protocol protocol;                   ///< the default of the datasets (each may give its own)
   std::map<std::string, std::string> fixed;   ///< `train:` and `preprocess:` settings (name → value text)
   std::vector<std::string> swept;      ///< the swept setting names, in the file's order
   std::vector<Setting> settings;       ///< the combinations, after `exclude:`
@@ -135,7 +138,8 @@ struct Experiment {
 
 /// Options of the loader.
 struct LoadOptions {
-  bool check_data = true;   ///< dataset folders must exist and hold the named motions (false: only the syntax)
+  bool check_data = true;   ///< dataset folders must exist and hold the named motions (false: only the syntax; a
+                            ///< folder dataset without `motions:` then has no cells)
 };
 
 /// Parses experiment text; `file` names it in errors and relative paths resolve against its folder.
