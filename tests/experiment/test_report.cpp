@@ -175,3 +175,28 @@ TEST(ExperimentShards, ThreeShardProcessesMergedEqualTheUnshardedRun) {
   EXPECT_NE(text.find("## Best setting per metric"), std::string::npos);
   EXPECT_NE(text.find("12 of 12 cells with results, 12 ok, 0 failed"), std::string::npos) << text.substr(0, 400);
 }
+
+TEST(ExperimentReport, DamagedResultLinesAreReadOrRefusedNeverACrash) {
+  // Result files come from disk: seeded damage to real lines parses or throws seds::Error naming the line.
+  const Experiment e = parse_experiment(kGrid, "grid.yaml");
+  const std::string text = results_jsonl(made_up(e));
+  std::mt19937_64 g(21);
+  const std::string alphabet = "{}[],:\"\\0123456789.eE-+ nulltrue\n";
+  int refused = 0;
+  for (int i = 0; i < 500; ++i) {
+    std::string t = text;
+    for (int k = 0, n = 1 + static_cast<int>(g() % 6); k < n; ++k) {
+      const size_t pos = g() % t.size();
+      if (g() % 2) t[pos] = alphabet[g() % alphabet.size()];
+      else t.erase(pos, 1 + g() % 12);
+      if (t.empty()) t = "{";
+    }
+    try {
+      parse_results_jsonl(t, "damaged.jsonl");
+    } catch (const pbd::seds::Error& err) {
+      ++refused;
+      EXPECT_EQ(std::string(err.what()).rfind("damaged.jsonl:", 0), 0u) << err.what();
+    }
+  }
+  EXPECT_GT(refused, 100);
+}

@@ -3,6 +3,7 @@
 // recorded with its reason while the rest finish, and a killed `pbd experiment run` (SIGKILL) that continues.
 // A small synthetic experiment (and a CSV folder written by the test); no /work/shared data.
 #include "pbd/experiment/runner.hpp"
+#include "pbd/seds/io.hpp"
 
 #include <gtest/gtest.h>
 
@@ -216,4 +217,38 @@ TEST(ExperimentRun, AKilledRunContinuesWhereItStopped) {
   std::ifstream csv(fs::path(out) / "results.csv");
   const std::string table((std::istreambuf_iterator<char>(csv)), {});
   EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 9);
+}
+
+TEST(ExperimentRun, ACellGivesTheFiguresOfPbdBenchForTheSameSetting) {
+  // The same motion and options through run_cell and through seds::run_bench (what `pbd bench` prints).
+  TempDir dir;
+  fs::create_directories(dir.path / "data");
+  pbd::seds::SyntheticOptions so;
+  so.shape = pbd::seds::SyntheticShape::CShape;
+  so.n_demos = 4;
+  so.points = 80;
+  so.noise_std = 0.002;
+  so.seed = 11;
+  pbd::seds::write_csv((dir.path / "data" / "c.csv").string(), pbd::seds::make_synthetic_demos(so), false);
+  const fs::path file = dir.path / "e.yaml";
+  std::ofstream(file) << "datasets: [{ kind: csv, path: data }]\nprotocol: split 3/1\n"
+                         "train: { k: 2, solver: slsqp, stability: constraint, max_iterations: 80, seed: 4 }\n";
+  const Experiment e = load_experiment(file.string());
+  ASSERT_EQ(e.cells.size(), 1u);
+  const CellResult r = run_cell(e, e.cells[0]);
+  ASSERT_TRUE(r.ok) << r.reason;
+  pbd::seds::BenchOptions b;
+  b.dataset = pbd::seds::BenchDataset::Csv;
+  b.data_dir = (dir.path / "data").string();
+  b.protocol = pbd::seds::parse_protocol("split:3/1");
+  b.train = cell_config(e, e.cells[0]);
+  b.dataset_defaults = false;
+  const pbd::seds::BenchReport rep = pbd::seds::run_bench(b);
+  ASSERT_EQ(rep.rows.size(), 1u);
+  ASSERT_TRUE(rep.rows[0].ok) << rep.rows[0].status;
+  EXPECT_EQ(r.metrics.at("test_vrmse"), rep.rows[0].test.vrmse);
+  EXPECT_EQ(r.metrics.at("test_sea"), rep.rows[0].test.swept_area);
+  EXPECT_EQ(r.metrics.at("train_vrmse"), rep.rows[0].train.vrmse);
+  EXPECT_EQ(r.metrics.at("test_reached"), rep.rows[0].reached / 1.0);
+  EXPECT_EQ(r.metrics.at("k_used"), 2.0);
 }

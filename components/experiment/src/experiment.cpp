@@ -463,7 +463,10 @@ void Loader::read_dataset(Experiment& ex, const YAML::Node& node, const std::str
   for (const auto& m : d.motions)
     if (!seen.insert(m).second) fail(motions ? at(*motions) : node, key + (synth ? ".shapes" : ".motions"), "motion '" + m + "' given twice");
   std::sort(d.motions.begin(), d.motions.end());
-  if (d.name.empty()) d.name = synth || d.path.empty() ? to_string(d.kind) : fs::path(d.path).filename().string();
+  if (d.name.empty())  // the kind for the named datasets, else the folder's name
+    d.name = (d.kind == DatasetKind::Csv || d.kind == DatasetKind::Lasa) && !d.path.empty()
+                 ? fs::path(d.path).filename().string()
+                 : to_string(d.kind);
   for (const auto& other : ex.datasets)
     if (other.name == d.name)
       fail(node, key + ".name", "dataset name '" + d.name + "' is already used (line " + std::to_string(other.line) +
