@@ -1,7 +1,9 @@
 // Reports, comparisons, shards and merge (issue 12 items 3-4): aggregations, the Markdown report's best settings,
 // rankings, per-motion and failed tables on known results; compare flags differences by direction and tolerance;
 // three concurrent shard processes (one chosen by SLURM_ARRAY_TASK_ID/COUNT) merged equal the unsharded run.
+#include "pbd/experiment/plots.hpp"
 #include "pbd/experiment/report.hpp"
+#include "pbd/seds/plot.hpp"
 
 #include <gtest/gtest.h>
 
@@ -199,4 +201,31 @@ TEST(ExperimentReport, DamagedResultLinesAreReadOrRefusedNeverACrash) {
     }
   }
   EXPECT_GT(refused, 100);
+}
+
+TEST(ExperimentPlots, ABarPerSettingAsTallAsItsSummary) {
+  TempDir dir;
+  const Experiment e = parse_experiment(kGrid, "grid.yaml");
+  const auto rs = made_up(e);
+  const std::string png = (dir.path / "bars.png").string();
+  const BarLayout L = plot_setting_bars(e, rs, "test_vrmse", png);
+  const pbd::seds::RgbaImage img = pbd::seds::read_png(png);
+  EXPECT_EQ(img.width, L.width);
+  EXPECT_EQ(img.height, L.height);
+  ASSERT_EQ(L.bars.size(), 6u);
+  for (const auto& b : L.bars) {
+    SCOPED_TRACE("setting " + std::to_string(b.setting));
+    // Mean over motions: (s + 1 + s + 11) / 2 = s + 6, setting 4: 5.5; the tallest (setting 5: 11) reaches the top.
+    EXPECT_DOUBLE_EQ(b.value, b.setting == 4 ? 5.5 : b.setting + 6.0);
+    const auto inside = img.at(static_cast<int>(b.x), static_cast<int>((b.top + L.baseline) / 2));
+    EXPECT_LT(inside[0], 100);
+    EXPECT_GT(inside[2], 150) << "blue inside the bar";
+    const auto above = img.at(static_cast<int>(b.x), static_cast<int>(b.top) - 6);
+    EXPECT_GT(above[0], 200);
+  }
+  EXPECT_GT(L.bars[4].top, L.bars[1].top) << "5.5 is drawn shorter than 7";
+  EXPECT_NEAR(L.bars[5].top, L.baseline - (L.baseline - 40.0) * 11.0 / 16.0, 1e-9)
+      << "scaled so that the largest value (setting 5's worst motion, 16) is at the top (row 40)";
+  EXPECT_THROW(plot_setting_bars(e, rs, "accuracy", png), pbd::seds::Error);
+  EXPECT_THROW(plot_setting_bars(e, rs, "test_vrmse", (dir.path / "no" / "such" / "x.png").string()), pbd::seds::Error);
 }

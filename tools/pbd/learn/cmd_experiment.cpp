@@ -3,6 +3,7 @@
 #include "../command.hpp"
 #include "common.hpp"
 
+#include "pbd/experiment/plots.hpp"
 #include "pbd/experiment/report.hpp"
 #include "pbd/experiment/runner.hpp"
 
@@ -183,8 +184,14 @@ int report(const ParsedArgs& a) {
   const std::string dir = a.get("--out", std::filesystem::path(file).stem().string() + ".results");
   const auto rs = experiment::read_results(e, dir);
   if (rs.empty()) throw seds::Error(dir + ": no results of this experiment (run pbd experiment run first)");
-  const std::string md = experiment::report_markdown(e, rs);
+  std::string md = experiment::report_markdown(e, rs);
   const std::string path = a.get("-o", (std::filesystem::path(dir) / "report.md").string());
+  md += "## Plots\n\n";
+  for (const auto& m : e.metrics) {
+    const std::string png = m + "_by_setting.png";
+    experiment::plot_setting_bars(e, rs, m, (std::filesystem::path(path).parent_path() / png).string());
+    md += "![" + m + " by setting](" + png + ")\n\n";
+  }
   write_file(path, md);
   std::cout << md;
   std::cerr << "experiment: report written to " << path << "\n";
