@@ -221,7 +221,7 @@ int compare(const ParsedArgs& a) {
 int experiment(const Args& args) {
   if (wants_help(args)) return print_help(reg);
   const ParsedArgs a(args, {"--out", "--workers", "--shard", "-o", "--tolerance"}, {"--force", "--retry-failed", "--quiet", "--times"});
-  if (a.positional.empty()) throw UsageError("missing SUBCOMMAND (check, run)");
+  if (a.positional.empty()) throw UsageError("missing SUBCOMMAND (check, run, merge, report, compare)");
   const std::string sub = a.positional[0];
   try {
     if (sub == "check") return check(a);
