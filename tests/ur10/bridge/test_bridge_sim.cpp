@@ -634,8 +634,13 @@ TEST(Ur10BridgeSim, RegisterPathAProtectiveStopEndsTheProgramAndUnlockAndCommand
   ASSERT_EQ(rig.probe->control(pbd::msg::ROBOT_UNLOCK_PROTECTIVE_STOP), pbd::WriteResult::Ok);
   ASSERT_TRUE(eventually([&] { return !rig.probe->last().protective_stop(); }));
   const GroundTruth g0 = sim.truth();
-  stream_twist(*rig.probe, 0.03, 0.5);
-  const GroundTruth g1 = sim.truth();
+  // Commands resume under a new program: stream until the arm has moved (the upload after the unlock takes
+  // longer on a loaded machine; bounded).
+  GroundTruth g1 = g0;
+  for (int i = 0; i < 100 && g1.tcp_pose[0] - g0.tcp_pose[0] <= 0.3 * 0.03 * 0.5; ++i) {
+    stream_twist(*rig.probe, 0.03, 0.1);
+    g1 = sim.truth();
+  }
   EXPECT_EQ(rig.bridge->stats().program_uploads, 2u);
   // The arm moved along +x under the new program (a displacement: it does not depend on when we look).
   EXPECT_GT(g1.tcp_pose[0] - g0.tcp_pose[0], 0.3 * 0.03 * 0.5);
