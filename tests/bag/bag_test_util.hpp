@@ -3,6 +3,7 @@
 #pragma once
 
 #include "../common/host_test_util.hpp"
+#include "../common/raw_sample.hpp"
 
 #include <pbd/bag/conventions.hpp>
 #include <pbd/mcap/mcap.hpp>
@@ -121,23 +122,6 @@ inline raw::Sample sample(size_t n, uint8_t seed, int64_t t_ns) {
   return s;
 }
 
-/// Bytes and key hash of a compiled sample, as its Fast DDS writer would send them.
-template <class T>
-raw::Sample to_raw(const T& msg) {
-  typename TopicTraits<T>::PubSubType ps;
-  raw::Sample s;
-  auto* m = const_cast<T*>(&msg);
-  eprosima::fastrtps::rtps::SerializedPayload_t pl(ps.getSerializedSizeProvider(m)());
-  EXPECT_TRUE(ps.serialize(m, &pl));
-  s.cdr.assign(pl.data, pl.data + pl.length);
-  if (TopicTraits<T>::keyed) {
-    eprosima::fastrtps::rtps::InstanceHandle_t h;
-    EXPECT_TRUE(ps.getKey(m, &h, false));
-    s.has_key = true;
-    std::memcpy(s.key.data(), h.value, 16);
-  }
-  return s;
-}
 
 /// A compiled sample from its serialized bytes (false when they do not deserialize).
 template <class T>

@@ -12,6 +12,7 @@
 #include "../common/host_test_util.hpp"
 #include "../common/linear_ds_model.hpp"
 #include "../common/mini_ws.hpp"
+#include "../common/raw_sample.hpp"
 
 #include <pbd/examples/example_data.hpp>
 #include <pbd/composition_loader.hpp>
@@ -48,22 +49,7 @@ using pbd::test::MiniWs;
 
 // ---- helpers ----
 
-template <class T>
-raw::Sample to_raw(const T& msg) {
-  typename TopicTraits<T>::PubSubType ps;
-  raw::Sample s;
-  auto* m = const_cast<T*>(&msg);
-  eprosima::fastrtps::rtps::SerializedPayload_t pl(ps.getSerializedSizeProvider(m)());
-  EXPECT_TRUE(ps.serialize(m, &pl));
-  s.cdr.assign(pl.data, pl.data + pl.length);
-  if (TopicTraits<T>::keyed) {
-    eprosima::fastrtps::rtps::InstanceHandle_t h;
-    EXPECT_TRUE(ps.getKey(m, &h, false));
-    s.has_key = true;
-    std::memcpy(s.key.data(), h.value, 16);
-  }
-  return s;
-}
+using pbd::test::to_raw;
 
 std::shared_ptr<raw::Domain> domain(int id, const std::string& name) {
   return std::make_shared<raw::Domain>(pbd::test::local_composition("view-test", id), "local", name, false);
